@@ -1,0 +1,74 @@
+# upsim: simulator of ultrasonic indoor positioning systems.
+#
+# Targets (one library per module, dependencies one way only):
+#   upsim_core        engine/core/   units, geometry, RNG streams, FFT plans   (Eigen, FFTW)
+#   upsim_waveforms   waveforms/     emissions and multiple access             (core)
+#   upsim_acoustics   acoustics/     medium, room images, rendering, transducers (core)
+#   upsim_positioning positioning/   TOF estimators, CRLB, trilateration       (core, Ceres)
+#   upsim_engine      engine/        scenes, validation, trial loop, HDF5      (all of the above)
+#   upsim             tools/         the command line, written to build/bin/upsim
+cmake_minimum_required(VERSION 3.25)
+project(upsim VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Catch2 2 REQUIRED)
+find_package(yaml-cpp 0.7 REQUIRED)
+find_package(CLI11 2 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+
+# Every module includes headers by their path from the repository root:
+#   #include "engine/core/fft.h", #include "acoustics/image_source.h".
+set(UPSIM_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+
+# Where tests and tools find data/ and scenes/ when run from the build tree.
+set(UPSIM_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+
+# git commit recorded in every HDF5 file.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+  OUTPUT_VARIABLE UPSIM_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT UPSIM_GIT_COMMIT)
+  set(UPSIM_GIT_COMMIT "unknown")
+endif()
+
+# Helper: a module library from every .cpp in a folder (not recursive).
+function(upsim_module name dir)
+  file(GLOB srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
+  if(NOT srcs)  # a module that has only headers so far
+    set(srcs ${CMAKE_BINARY_DIR}/empty_${name}.cpp)
+    file(WRITE ${srcs} "// placeholder: ${name} has no sources yet\n")
+  endif()
+  add_library(${name} STATIC ${srcs})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_compile_options(${name} PRIVATE ${UPSIM_WARNINGS})
+endfunction()
+
+add_subdirectory(engine/core)
+add_subdirectory(waveforms)
+add_subdirectory(acoustics)
+add_subdirectory(positioning)
+add_subdirectory(engine)
+add_subdirectory(tools)
+
+enable_testing()
+add_subdirectory(tests)

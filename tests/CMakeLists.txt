@@ -1,0 +1,22 @@
+# One Catch2 executable per module: tests/<module>/*_test.cpp -> build/bin/<module>_tests.
+# The Catch2 main comes prebuilt (Catch2::Catch2WithMain): no main translation unit of ours.
+include(Catch)
+function(upsim_module_tests module lib)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(${module}_tests ${srcs})
+  target_link_libraries(${module}_tests PRIVATE ${lib} Catch2::Catch2WithMain)
+  target_include_directories(${module}_tests PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_options(${module}_tests PRIVATE ${UPSIM_WARNINGS})
+  target_compile_definitions(${module}_tests PRIVATE
+    UPSIM_SOURCE_DIR="${UPSIM_SOURCE_DIR}" UPSIM_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  catch_discover_tests(${module}_tests TEST_PREFIX "${module}: ")
+endfunction()
+
+upsim_module_tests(core upsim_core)
+upsim_module_tests(waveforms upsim_waveforms)
+upsim_module_tests(acoustics upsim_acoustics)
+upsim_module_tests(positioning upsim_positioning)
+upsim_module_tests(engine upsim_engine)

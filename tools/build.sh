@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Configures and builds upsim into build/ (Release, Ninja, ccache when present).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash tools/deps.sh
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build -j "$(nproc)"
