@@ -1,0 +1,61 @@
+// Channel impairments drawn per trial: white Gaussian noise and Khyam's random echoes.
+//
+// Noise. A receiver's record gets white Gaussian noise of standard deviation
+// sigma (in the record's units: pascals, or volts with a sensitivity), drawn from
+// the trial's RngStream. sigma comes from one of three rules:
+//   * std:                       sigma is given.
+//   * snr_db, reference record:  Laureti's definition, SNR = 10 log10(EN(y) / EN(e)) with EN the
+//     energy of the noise-free record y and of the noise record e over the whole record of N
+//     samples: sigma^2 = EN(y) / (N 10^(snr/10)).
+//   * snr_db, reference emission: the mean power of the noise-free record over the samples
+//     where the direct arrivals are (from the earliest direct arrival to the end of the latest
+//     one, over all transmitters) over sigma^2: sigma^2 = P_window / 10^(snr/10).
+// Either way sigma is fixed per receiver and sweep point (it does not vary per trial), and
+// the engine records it with 2E/N0 = sum s^2 / sigma^2 per link.
+//
+// Random echoes (Khyam 2017, section 6: "six multi-paths at random positions with
+// reflection coefficients of 0.7 ... minimum separation between each path larger than
+// 1/B"). Each link (receiver, transmitter) gets `count` extra copies of its direct-path
+// signal, drawn anew each trial: excess delays uniform in [min_separation_s,
+// max_excess_delay_s] such that every pair of paths (the direct one included) is at least
+// min_separation_s apart; each copy is the direct-path signal scaled by `reflection` (a
+// pressure coefficient relative to the direct path; no extra spreading loss: that is our
+// reading of the paper, which gives no path lengths).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "engine/core/rng.h"
+#include "engine/core/signal.h"
+
+namespace upsim::engine {
+
+enum class SnrReference { kRecord, kEmission };
+
+// sigma for a target SNR (dB) given the noise-free record. For kEmission,
+// window_begin/window_end are the sample range [begin, end) of the direct arrivals.
+double NoiseSigmaForSnr(const Signal& clean_record, double snr_db, SnrReference reference,
+                        int window_begin = 0, int window_end = -1);
+
+// Adds N(0, sigma^2) to every sample, drawing from `stream` in sample order.
+void AddWhiteNoise(double sigma, RngStream* stream, Signal* record);
+
+struct RandomEchoOptions {
+  int count = 6;                    // echoes per link
+  double reflection = 0.7;          // amplitude of each echo relative to the direct path
+  double min_separation_s = 1e-4;   // between any two paths, the direct one included (Khyam: > 1/B)
+  double max_excess_delay_s = 5e-3; // latest echo after the direct path
+  // Refuses count < 0, reflection outside [0, 1], non-positive or non-finite times, and a
+  // count that cannot fit: count * min_separation_s > max_excess_delay_s.
+  bool IsValid(std::string* error) const;
+};
+
+// Excess delays (s, sorted ascending) for one link and trial. Rejection sampling: each
+// candidate is uniform in [min_separation_s, max_excess_delay_s] and kept when it is at least
+// min_separation_s from every kept one; after 1000 failed candidates for one echo the
+// remaining ones are placed deterministically in the largest gaps (this only happens when
+// count * min_separation_s is close to max_excess_delay_s).
+std::vector<double> DrawEchoDelays(const RandomEchoOptions& options, RngStream* stream);
+
+}  // namespace upsim::engine
