@@ -1,10 +1,68 @@
-// upsim: the command line. Thin: each subcommand parses its flags and calls the engine.
+// upsim: the command line. Thin: each subcommand parses its flags and calls engine/commands.h.
 #include <CLI/CLI.hpp>
-#include <cstdio>
+#include <iostream>
+
+#include "engine/commands.h"
+
+using namespace upsim::engine;
 
 int main(int argc, char** argv) {
   CLI::App app{"upsim: simulator of ultrasonic indoor positioning systems"};
   app.require_subcommand(1);
-  CLI11_PARSE(app, argc, argv);
-  return 0;
+
+  std::string scene;
+  auto* validate = app.add_subcommand("validate", "check a scene; print every error; exit 0 or 2");
+  validate->add_option("scene", scene, "scene file (YAML)")->required();
+
+  RirOptions rir;
+  auto* rir_cmd = app.add_subcommand("rir", "print the room response between a transmitter and a receiver");
+  rir_cmd->add_option("scene", rir.scene_path, "scene file")->required();
+  rir_cmd->add_option("--tx", rir.tx_id, "transmitter id")->required();
+  rir_cmd->add_option("--rx", rir.rx_id, "receiver id")->required();
+  rir_cmd->add_option("--samples", rir.samples, "number of samples (default: the record length)");
+
+  WaveformCmdOptions wf;
+  auto* wf_cmd = app.add_subcommand("waveform", "print a transmitter's emission, or a report of all");
+  wf_cmd->add_option("scene", wf.scene_path, "scene file")->required();
+  wf_cmd->add_option("--tx", wf.tx_id, "transmitter id: print its samples, one per line");
+  wf_cmd->add_flag("--report", wf.report, "table per transmitter: duration, band, TBP, PSLR, cross-correlation");
+
+  RunCmdOptions run;
+  int trials = -1;
+  long long seed = -1;
+  auto* run_cmd = app.add_subcommand("run", "run the experiment of a scene into an HDF5 record");
+  run_cmd->add_option("scene", run.scene_path, "scene file")->required();
+  run_cmd->add_option("-o,--output", run.output_path, "output HDF5 file")->required();
+  run_cmd->add_option("--trials", trials, "trials per point (overrides the scene)")->check(CLI::PositiveNumber);
+  run_cmd->add_option("--seed", seed, "seed (overrides the scene)")->check(CLI::NonNegativeNumber);
+  run_cmd->add_option("--threads", run.threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  run_cmd->add_flag("--resume", run.resume, "finish an interrupted run of the same scene and seed");
+  run_cmd->add_flag("--force", run.force, "overwrite an existing output file");
+  run_cmd->add_flag("--quiet", run.quiet, "no progress output");
+
+  std::string record;
+  bool json = false;
+  auto* inspect = app.add_subcommand("inspect", "print the summary tables of a record (millimetres)");
+  inspect->add_option("record", record, "HDF5 record")->required();
+  inspect->add_flag("--json", json, "print JSON instead of tables");
+
+  auto* keys = app.add_subcommand("keys", "print the scene key reference (scenes/README.md)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  if (*validate) return CmdValidate(scene, std::cout, std::cerr);
+  if (*rir_cmd) return CmdRir(rir, std::cout, std::cerr);
+  if (*wf_cmd) return CmdWaveform(wf, std::cout, std::cerr);
+  if (*run_cmd) {
+    if (trials > 0) run.trials = trials;
+    if (seed >= 0) run.seed = static_cast<std::uint64_t>(seed);
+    return CmdRun(run, std::cout, std::cerr);
+  }
+  if (*inspect) return CmdInspect(record, json, std::cout, std::cerr);
+  if (*keys) return CmdKeys(std::cout);
+  return 2;
 }

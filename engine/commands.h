@@ -1,0 +1,48 @@
+// The subcommands of the `upsim` command line, as functions (tools/upsim_main.cpp only parses
+// flags and calls these). Each returns the process exit status:
+//   0  success,
+//   1  the work failed at run time (an I/O error, a file that cannot be written),
+//   2  the input was refused (scene errors, printed all at once, before any work).
+// None of them throws: every exception is caught and reported on `err`.
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <optional>
+#include <string>
+
+namespace upsim::engine {
+
+// Directory holding data/ (transducer tables, papers): UPSIM_DATA_DIR from the environment, or
+// the source tree's data/ when run from a build tree.
+std::string DefaultDataDir();
+
+int CmdValidate(const std::string& scene_path, std::ostream& out, std::ostream& err);
+
+struct RirOptions {
+  std::string scene_path, tx_id, rx_id;
+  int samples = 0;  // 0: every arrival within duration_s
+};
+int CmdRir(const RirOptions& options, std::ostream& out, std::ostream& err);
+
+struct WaveformCmdOptions {
+  std::string scene_path, tx_id;
+  bool report = false;
+};
+int CmdWaveform(const WaveformCmdOptions& options, std::ostream& out, std::ostream& err);
+
+struct RunCmdOptions {
+  std::string scene_path, output_path;
+  std::optional<int> trials;
+  std::optional<std::uint64_t> seed;
+  int threads = 0;  // 0: OpenMP's default
+  bool resume = false, force = false, quiet = false;
+};
+int CmdRun(const RunCmdOptions& options, std::ostream& out, std::ostream& err);
+
+int CmdInspect(const std::string& record_path, bool json, std::ostream& out, std::ostream& err);
+
+// Prints the scene key reference (scenes/README.md is this output).
+int CmdKeys(std::ostream& out);
+
+}  // namespace upsim::engine
