@@ -1,0 +1,233 @@
+// Emitted waveforms: one spec struct per type, validated, then synthesised.
+//
+// A WaveformSpec is what a scene's `waveforms:` entry says, field for field (the
+// struct members carry the scene key names). Validate(spec, fs) lists every bad
+// parameter at once as SpecError {field, message}, where field is the scene key
+// and message states the value and the rule it breaks, e.g.
+//   {"f_stop_hz", "600000: at or above the Nyquist frequency (sample_rate_hz / 2 = 500000)"}.
+// Synthesize(spec, fs) then returns the emitted samples as a Signal with
+// start_s = 0 (the engine shifts start_s for TDM slots); calling it on a spec
+// that Validate refuses is a broken contract (UpsimError).
+//
+// Conventions shared by every type:
+//   * Sample n stands at t = n / fs, n = 0 .. N-1, with N = round(duration * fs)
+//     (the duration of the Signal is N / fs). t = 0 is the emission instant.
+//   * Amplitudes are dimensionless drive levels (peak value of the carrier);
+//     the transducer model turns them into pressure.
+//   * Every frequency must lie strictly below the Nyquist frequency fs / 2.
+//   * Tapers (Taper) are evaluated in continuous time over the tapered interval
+//     [0, T): w(t) for t = n / fs, T = N / fs, so the Hann taper is the
+//     "periodic" Hann (w(0) = 0, sum w = N / 2). Tukey with ratio r tapers a
+//     total fraction r of the interval (r / 2 at each end) with half-cosines
+//     and is flat in between; r = 0 is rectangular, r = 1 is Hann.
+//
+// The types and the papers they come from:
+//   chirp            Laureti eq. 2-5: s(t) = A w(t) cos(Phi(t)), f_inst(t) = f_start + k t,
+//                    k = (f_stop - f_start) / T for the linear law (default). Down-sweeps
+//                    (f_stop < f_start) are allowed. Non-linear laws (both need f > 0):
+//                      exponential: f_inst(t) = f_start (f_stop / f_start)^(t / T)
+//                                   Phi(t) = 2 pi f_start T / ln(r) (r^(t/T) - 1), r = f_stop / f_start
+//                      hyperbolic:  1 / f_inst(t) linear in t from 1 / f_start to 1 / f_stop,
+//                                   f_inst(t) = f_start f_stop T / (f_stop T - (f_stop - f_start) t)
+//                                   (the Doppler-tolerant "linear period" chirp).
+//                    Cosine carrier (the real part of Khyam eq. 6 / Laureti eq. 2, phase 0).
+//   fmcw             Laureti 3.3: the chirp above repeated n_periods >= 2 times without gaps;
+//                    sample n equals sample n + N_chirp exactly (periodic excitation).
+//                    The chirp's taper, if any, is applied to every period.
+//   tone_burst       Pullano: n_cycles of A w(t) sin(2 pi f t) (sine: starts at zero),
+//                    duration n_cycles / frequency_hz, rounded to whole samples.
+//   orthogonal_chirp Khyam section 4, eq. 6-9 (real construction, see OrthogonalChirpSpec).
+//   fhss             Saad III-A (see FhssSpec): phase-continuous hopping sine carrier.
+//   samples          user samples (read by the engine from a text or HDF5 file).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "engine/core/signal.h"
+
+namespace upsim::waveforms {
+
+// Amplitude taper (window) over a chirp, a tone burst or each FHSS hop.
+// Scene names: "none", "tukey", "hann".
+enum class Taper { kNone, kTukey, kHann };
+// Frequency law of a chirp. Scene names: "linear", "exponential", "hyperbolic".
+enum class SweepLaw { kLinear, kExponential, kHyperbolic };
+
+const char* TaperName(Taper taper);
+const char* SweepLawName(SweepLaw law);
+// Parses a scene name; false (and *out untouched) when the name is unknown.
+bool ParseTaper(const std::string& name, Taper* out);
+bool ParseSweepLaw(const std::string& name, SweepLaw* out);
+
+// type: chirp.
+struct ChirpSpec {
+  double f_start_hz = 0.0;     // instantaneous frequency at t = 0
+  double f_stop_hz = 0.0;      // instantaneous frequency at t = duration_s (!= f_start_hz)
+  double duration_s = 0.0;     // > 0, at least two samples
+  double amplitude = 1.0;      // > 0, peak drive level
+  Taper taper = Taper::kNone;  // amplitude taper over the whole chirp
+  double tukey_ratio = 0.1;    // tapered fraction in [0, 1], used when taper == kTukey
+  SweepLaw sweep_law = SweepLaw::kLinear;
+};
+
+// type: fmcw. The chirp repeated n_periods times back to back.
+struct FmcwSpec {
+  ChirpSpec chirp;
+  int n_periods = 2;  // >= 2 (Laureti: at least two periods are needed)
+};
+
+// type: tone_burst.
+struct ToneBurstSpec {
+  double frequency_hz = 0.0;    // > 0, below Nyquist
+  double n_cycles = 0.0;        // > 0 (need not be whole); duration n_cycles / frequency_hz
+  Taper window = Taper::kNone;  // window over the burst
+  double tukey_ratio = 0.5;     // used when window == kTukey
+  double amplitude = 1.0;       // > 0
+};
+
+// type: orthogonal_chirp. Member `member` of a set of m mutually orthogonal
+// chirps built from `base` (Khyam section 4).
+//
+// Khyam's construction is complex: S[p] = DFT(s[n]) of the N-sample base chirp
+// (eq. 7), M-1 zeros interleaved after every bin (so the M N-point signal is s
+// repeated M times, eq. 8), and member i's sequence shifted up by i bins
+// (s_i = s_1 exp(j 2 pi i t / (M T)), eq. 9): member i occupies only the bins
+// k = i (mod M), so the spectra of two members never multiply to non-zero.
+//
+// Real construction used here (a real emission is the real part of that
+// complex signal): take the ONE-SIDED (analytic) spectrum of the real base
+// chirp, Za[p] = 2 S[p] for 0 < p < N/2 (0 elsewhere), interleave the zeros
+// and shift by i bins as above, and transmit x_i = Re(IDFT_MN(Z_i)) * M, whose
+// spectrum is the Hermitian-symmetric X_i[k] = (Z_i[k] + conj(Z_i[-k])) / 2.
+// Positive frequencies of member i sit on bins = i (mod M), negative ones on
+// bins = -i (mod M). For M >= 3 a member's positive bins can share a residue
+// with another member's negative bins (M = 3: +1 = -2 mod 3), and the two
+// halves meet only at the Nyquist bin: so base bins are kept only for
+// 0 < p with M p + M - 1 < M N / 2 (strictly below Nyquist, including the
+// shift). That drops the DC bin and the Nyquist bin of the base spectrum and
+// nothing else (for a 35-45 kHz chirp at 1 MHz both hold leakage only, some
+// 75 dB below the in-band bins; member 0 differs from the repeated chirp by
+// that much). The positive halves of different members then sit on different
+// residues, the negative halves too, and a positive half never meets a
+// negative half: the
+// supports are disjoint, so the PERIODIC (circular, period M N) cross-correlation
+// of two members is zero up to rounding (tested: >= 100 dB below the
+// autocorrelation peak). Member 0 is the base chirp repeated M times; member i
+// is that signal shifted up in frequency by i / (M T) Hz (66.7 Hz per step for
+// Khyam's 5 ms, M = 3). The aperiodic (linear) cross-correlation is NOT zero:
+// orthogonality needs a receiver correlating over one full period M T.
+struct OrthogonalChirpSpec {
+  ChirpSpec base;  // any valid chirp (sweep law and taper included)
+  int m = 1;       // >= 1 members in the set
+  int member = 0;  // in [0, m)
+};
+
+// type: fhss. A sine carrier hopping over n_slots frequency slots.
+//
+// Slots (the choice for Saad's numbers): slot k covers
+// [f_low_hz + k slot_spacing_hz, f_low_hz + (k + 1) slot_spacing_hz] and its
+// carrier is the slot CENTRE f_low_hz + (k + 1/2) slot_spacing_hz. Saad says
+// "16 frequency slots in the band between 28 and 36 kHz with 460 Hz separation"
+// and 16 hops of 2.2 ms; 16 x 460 Hz = 7.36 kHz does not fill 8 kHz. We keep
+// the band: f_low_hz = 28000, slot_spacing_hz = 500 tiles 28-36 kHz exactly
+// (carriers 28.25 .. 35.75 kHz; Saad's F_c = 36 kHz is then the band top).
+// Saad's 460 Hz is close to 1 / 2.2 ms = 455 Hz, the spacing at which hop tones
+// are orthogonal over one hop; a scene wanting that sets slot_spacing_hz: 455.
+//
+// Hops: hop h lasts [h T_hop, (h + 1) T_hop) and carries slot pattern[h]. The
+// phase is continuous across hop boundaries (continuous time, Saad eq. 1):
+//   x(t) = A w_h(t) sin(Phi(t)),  Phi(t) = 2 pi sum_{g<h} f_g T_hop + 2 pi f_h (t - h T_hop).
+// An optional taper w_h is applied within each hop (the phase stays continuous).
+//
+// Pattern: either given explicitly (`pattern`, one slot index per hop) or
+// derived from `user` (when pattern is empty; user defaults to 0):
+//   slot_u(h) = (base(h) + u) mod n_slots,
+// where base is a fixed pseudo-random sequence (a Fisher-Yates shuffle of
+// 0..n_slots-1 for every block of n_slots hops, driven by SplitMix64 of a fixed
+// constant: a design constant, independent of the scene seed). Users 0..n_slots-1
+// therefore occupy n distinct slots in every hop (no collision ever), and each
+// user visits every slot once per n_slots hops (Saad: 16 hops, 16 distinct
+// carriers, which the per-hop phase refinement needs).
+struct FhssSpec {
+  double f_low_hz = 0.0;         // >= 0, lower edge of slot 0
+  double slot_spacing_hz = 0.0;  // > 0, width of one slot
+  int n_slots = 0;               // >= 1
+  int n_hops = 0;                // >= 1
+  double hop_duration_s = 0.0;   // > 0, at least two samples
+  std::vector<int> pattern;      // empty, or n_hops slot indices in [0, n_slots)
+  std::optional<int> user;       // in [0, n_slots); only when pattern is empty
+  Taper taper = Taper::kNone;    // taper within each hop
+  double tukey_ratio = 0.1;      // used when taper == kTukey
+  double amplitude = 1.0;        // > 0
+};
+
+// type: samples. Samples taken as they are (read by the engine).
+struct SamplesSpec {
+  std::vector<double> samples;  // non-empty, finite
+  double sample_rate_hz = 0.0;  // must equal the scene's sample rate (no resampling)
+  std::string source;           // where they came from (file, dataset), for messages
+};
+
+using WaveformSpec =
+    std::variant<ChirpSpec, FmcwSpec, ToneBurstSpec, OrthogonalChirpSpec, FhssSpec, SamplesSpec>;
+
+// One refused parameter: field is the scene key ("f_stop_hz", "pattern", ...),
+// message "<value>: <rule>".
+struct SpecError {
+  std::string field;
+  std::string message;
+};
+
+// Every bad parameter of spec for synthesis at sample_rate_hz (empty: valid).
+// A bad sample_rate_hz itself is reported with field "sample_rate_hz".
+std::vector<SpecError> Validate(const WaveformSpec& spec, double sample_rate_hz);
+
+// The emitted samples, start_s = 0. Precondition: Validate(spec, fs) is empty
+// (throws UpsimError otherwise).
+Signal Synthesize(const WaveformSpec& spec, double sample_rate_hz);
+
+// Scene type name: "chirp", "fmcw", "tone_burst", "orthogonal_chirp", "fhss", "samples".
+std::string TypeName(const WaveformSpec& spec);
+
+// Nominal band of a waveform (not a measured one: see report.h for that).
+struct Band {
+  double low_hz = 0.0;
+  double high_hz = 0.0;
+  double width_hz() const { return high_hz - low_hz; }
+};
+// chirp, fmcw: [min, max] of f_start_hz, f_stop_hz. orthogonal_chirp: the base
+// band shifted up by member / (m T). tone_burst: the main lobe between the
+// first nulls, f -+ c / T with T = n_cycles / f and c = 1 (none), 2 (hann),
+// 1 + tukey_ratio (tukey, an approximation). fhss: the slot tiling
+// [f_low_hz, f_low_hz + n_slots slot_spacing_hz]. samples: the -20 dB occupied
+// band measured from the samples (report.h), {0, 0} if sample_rate_hz <= 0.
+Band NominalBand(const WaveformSpec& spec);
+// NominalBand(spec).high_hz.
+double HighestFrequencyHz(const WaveformSpec& spec);
+// Duration of the emission in seconds (N / fs once synthesised may differ by
+// rounding to whole samples).
+double NominalDurationS(const WaveformSpec& spec);
+
+// Number of samples Synthesize(spec, fs) returns (spec valid at fs).
+long SampleCount(const WaveformSpec& spec, double sample_rate_hz);
+
+// FHSS hop schedule: one Hop per hop, in time order, start_s relative to the
+// emission start (add the transmitter's start_s for scene time).
+struct Hop {
+  double start_s = 0.0;
+  double duration_s = 0.0;
+  double frequency_hz = 0.0;  // the slot's carrier (its centre)
+  int slot = 0;
+};
+// Precondition: Validate(spec, any fs) has no error on fields pattern, user,
+// n_slots, n_hops (UpsimError otherwise).
+std::vector<Hop> HopSchedule(const FhssSpec& spec);
+// The slot sequence of `user` (the derived pattern), n_hops long; user in [0, n_slots).
+std::vector<int> UserHopPattern(int n_slots, int n_hops, int user);
+// Carrier (centre) of slot k.
+double SlotCentreHz(const FhssSpec& spec, int slot);
+
+}  // namespace upsim::waveforms
