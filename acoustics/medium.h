@@ -1,0 +1,66 @@
+// The medium: speed of sound and atmospheric absorption of air.
+//
+// Speed of sound: Cramer (1993), J. Acoust. Soc. Am. 93, 2510, with the Giacomo
+// saturation vapour pressure (coefficients in /work/shared/notes/physics.md,
+// reproduced in medium.cpp). Valid 0-30 C, 75-102 kPa, water-vapour mole
+// fraction <= 0.06; outside that range the formula is extrapolated and
+// MediumOptions::IsValid refuses temperatures outside [-20, 50] C.
+//
+// Absorption: ISO 9613-1:1993, pure-tone attenuation coefficient alpha(f) in
+// dB/m, which attenuates PRESSURE AMPLITUDE: p(d) = p0 10^(-alpha d / 20).
+// It is a function of frequency, so every renderer applies it across the band
+// of each path (never one number per path).
+//
+// Units: temperatures in degrees Celsius (*_c), relative humidity in percent
+// (0-100), pressure in kPa, speeds in m/s, frequencies in Hz.
+#pragma once
+
+#include <string>
+
+namespace upsim::acoustics {
+
+// Cramer (1993) speed of sound in m/s. co2_mole_fraction is a fraction (not ppm).
+double SpeedOfSoundCramer(double temperature_c, double relative_humidity_pct, double pressure_kpa,
+                          double co2_mole_fraction = 0.000314);
+
+// ISO 9613-1 pure-tone attenuation coefficient of pressure amplitude, dB/m.
+// At 20 C, 50 %, 101.325 kPa: 40 kHz 1.318, 25 kHz ~0.73, 60 kHz 1.980 dB/m.
+double AirAbsorptionIso9613DbPerM(double frequency_hz, double temperature_c, double relative_humidity_pct,
+                                  double pressure_kpa);
+
+enum class AirAbsorption {
+  kNone,     // lossless air
+  kIso9613,  // ISO 9613-1, frequency dependent
+};
+
+struct MediumOptions {
+  double temperature_c = 20.0;          // [-20, 50] C (Cramer's formula is fitted for 0-30 C)
+  double relative_humidity_pct = 50.0;  // [0, 100] %
+  double pressure_kpa = 101.325;        // [50, 120] kPa (Cramer: 75-102)
+  // 0: computed with SpeedOfSoundCramer(); > 0: this value overrides the formula.
+  double speed_of_sound_m_s = 0.0;
+  AirAbsorption air_absorption = AirAbsorption::kIso9613;
+
+  bool IsValid(std::string* error) const;
+};
+
+// A medium of fixed state. Cheap to copy; all methods are const and thread-safe.
+class Medium {
+ public:
+  // Throws UpsimError when !options.IsValid() (a broken contract: validate first).
+  explicit Medium(const MediumOptions& options);
+
+  const MediumOptions& options() const { return options_; }
+  double speed_of_sound_m_s() const { return speed_of_sound_m_s_; }
+  bool has_absorption() const { return options_.air_absorption != AirAbsorption::kNone; }
+  // alpha(f) in dB/m of pressure amplitude; 0 for AirAbsorption::kNone.
+  double absorption_db_per_m(double frequency_hz) const;
+  // Amplitude factor A(f, d) = 10^(-alpha(f) d / 20) along a path of distance_m.
+  double AbsorptionFactor(double frequency_hz, double distance_m) const;
+
+ private:
+  MediumOptions options_;
+  double speed_of_sound_m_s_ = 0.0;
+};
+
+}  // namespace upsim::acoustics

@@ -1,0 +1,3 @@
+#include "acoustics/propagation.h"
+
+namespace upsim::acoustics {}  // namespace upsim::acoustics

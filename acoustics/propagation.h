@@ -1,0 +1,137 @@
+// Propagation of emissions: what each receiver records.
+//
+// For every (receiver rx, transmitter tx) link the record is
+//   y(t) = scale_tx scale_rx  sum_k  D_tx(th_k) D_rx(ph_k)  [T_tx * T_rx * h_k * e_tx](t)
+// where e_tx is the emission (any sampled Signal; sample n at start_s + n / fs, start_s being
+// the emission start on the scene's time axis, t = 0 the scene's emission instant), T_tx and
+// T_rx the band responses of the two transducers (TransducerModel::Response), h_k the rendered
+// image k (gain reflection / (4 pi path), exact fractional delay path / c, ISO 9613-1
+// absorption across the band; see render.h), th_k the DEPARTURE angle of image k from the
+// transmitter's facing axis and ph_k the ARRIVAL angle at the receiver from its facing axis.
+// The arrival direction is receiver -> image source; the departure direction is image source
+// -> receiver with the components of every axis reflected an odd number of times flipped
+// (the ray as it leaves the real transmitter, before its reflections); facing vectors point
+// where the part looks (th = 0: on axis). For the direct path both reduce to the line of sight
+// (departure tx -> rx, arrival rx -> tx).
+// A zero `facing` vector means omnidirectional whatever the model says.
+//
+// Directivity is evaluated PER IMAGE, at ONE frequency per transducer:
+// TransducerModel::DirectivityFrequencyHz() (the centre frequency of a resonant part, the
+// geometric centre of a wideband one). This narrowband approximation is exact on axis and for
+// omni parts; for a piston it is a scalar per image rather than a filter (the spread of the
+// pattern across a 35-45 kHz band off axis is not modelled). The band responses T are exact
+// (applied in the frequency domain on the whole record).
+//
+// Units and levels:
+//   * Without a source level the emission is a source strength in pascal-metres (the record
+//     is p = e / (4 pi r) in free field, in pascals).
+//   * With source_level_db_spl (SL, RMS dB SPL on axis at 0.3 m, free field, for a sinusoid of
+//     peak amplitude 1 at the centre frequency) the emission is a dimensionless drive
+//     (amplitude 1 = rated drive) and scale_tx = sqrt(2) 20 uPa 10^(SL / 20) 4 pi 0.3 m
+//     (absorption over the 0.3 m is not removed).
+//   * With the receiver's sensitivity_db_re_1v_per_pa (S) records are in volts:
+//     scale_rx = 10^(S / 20); otherwise scale_rx = 1 and records are in pascals.
+//
+// Records are Signals at sample_rate_hz with start_s = 0 and n_samples samples. Summing over
+// transmitters (RenderReceiver) is linear: simultaneous emissions interfere.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "acoustics/image_source.h"
+#include "acoustics/medium.h"
+#include "acoustics/render.h"
+#include "acoustics/transducer.h"
+#include "engine/core/fft.h"
+#include "engine/core/geometry.h"
+#include "engine/core/signal.h"
+
+namespace upsim::acoustics {
+
+struct Emitter {
+  Vec3 position_m = Vec3::Zero();
+  Vec3 facing = Vec3::Zero();  // facing axis (any length); zero = omnidirectional
+  TransducerModel transducer = IdealTransducer();
+  Signal emission;             // sample_rate_hz must equal PropagationOptions::sample_rate_hz
+};
+
+struct Sensor {
+  Vec3 position_m = Vec3::Zero();
+  Vec3 facing = Vec3::Zero();  // zero = omnidirectional
+  TransducerModel transducer = IdealTransducer();
+};
+
+enum class PropagationModel {
+  kImageSource,  // every image up to max_order arriving within the record
+  kDirect,       // the direct path only (free field)
+};
+
+struct PropagationOptions {
+  ShoeboxRoom room;
+  PropagationModel model = PropagationModel::kImageSource;
+  int max_order = -1;            // -1: every image arriving within the record; else >= 0
+  MediumOptions medium;
+  double sample_rate_hz = 1e6;   // > 0
+  int n_samples = 0;             // > 0: record length
+  double passband_hz = 0.0;      // accuracy band of rendering, 0: fs / 8 (see render.h)
+
+  bool IsValid(std::string* error) const;
+};
+
+// Checks options, and that every emitter and sensor is strictly inside the room, has a valid
+// transducer, finite facing, an emission at the scene rate with finite samples.
+bool ValidatePropagation(const PropagationOptions& options, const std::vector<Emitter>& emitters,
+                         const std::vector<Sensor>& sensors, std::string* error);
+
+// Built once per geometry: computes every link's images and per-image directivity weights,
+// the FFT plan and the emission and transducer spectra. Render*() are const and safe to call
+// from several threads at once (per-call scratch only).
+class Propagator {
+ public:
+  // Throws UpsimError when ValidatePropagation() fails (validate first).
+  Propagator(const PropagationOptions& options, const std::vector<Emitter>& emitters,
+             const std::vector<Sensor>& sensors);
+
+  int num_receivers() const { return static_cast<int>(sensors_.size()); }
+  int num_transmitters() const { return static_cast<int>(emitters_.size()); }
+  const Medium& medium() const { return medium_; }
+
+  // Everything receiver rx records: all transmitters summed.
+  Signal RenderReceiver(int rx) const;
+  // What receiver rx records from transmitter tx alone.
+  Signal RenderLink(int rx, int tx) const;
+  // The room response of a link (medium and room, no transducers, no directivity), start_s 0.
+  Signal RoomResponse(int rx, int tx) const;
+
+  const std::vector<ImageSource>& Images(int rx, int tx) const;
+  // Per-image directivity weight D_tx(th_k) D_rx(ph_k), aligned with Images(rx, tx).
+  const std::vector<double>& DirectivityWeights(int rx, int tx) const;
+  // |rx - tx| / c: the geometric time of flight of the direct path.
+  double DirectDelay_s(int rx, int tx) const;
+  double DirectDistance_m(int rx, int tx) const;
+  // scale_tx * scale_rx (see above).
+  double LinkScale(int rx, int tx) const;
+
+ private:
+  struct Link {
+    std::vector<ImageSource> images;
+    std::vector<double> weights;
+  };
+  const Link& link(int rx, int tx) const;
+  void AddLinkSpectrum(int rx, int tx, std::vector<Complex>* spectrum) const;
+
+  PropagationOptions options_;
+  std::vector<Emitter> emitters_;
+  std::vector<Sensor> sensors_;
+  Medium medium_;
+  std::vector<Link> links_;  // rx-major: links_[rx * num_transmitters + tx]
+  int fft_size_ = 0;
+  int pre_samples_ = 0;      // IR buffer offset: index i holds t = (i - pre_samples_) / fs
+  std::unique_ptr<RealFft> fft_;
+  std::vector<std::vector<Complex>> emission_spectra_;    // per tx, incl. T_tx and scale_tx
+  std::vector<std::vector<Complex>> sensor_responses_;    // per rx, T_rx and scale_rx
+};
+
+}  // namespace upsim::acoustics

@@ -1,0 +1,304 @@
+#include "acoustics/render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "engine/core/errors.h"
+#include "engine/core/fft.h"
+#include "engine/core/units.h"
+
+namespace upsim::acoustics {
+
+namespace {
+
+// Modified Bessel function I0 by its power series (all terms positive: no cancellation;
+// converges to double precision for the arguments used here, x <= ~20).
+double BesselI0(double x) {
+  const double q = 0.25 * x * x;
+  double term = 1.0, sum = 1.0;
+  for (int k = 1; k < 200; ++k) {
+    term *= q / (static_cast<double>(k) * k);
+    sum += term;
+    if (term < 1e-17 * sum) break;
+  }
+  return sum;
+}
+
+// Design target of the kernel: ripple and aliases below 10^(-kKernelAttenuationDb / 20) in the
+// passband (130 dB: measured worst case < 1e-6 for passbands 0.05-0.4 fs).
+constexpr double kKernelAttenuationDb = 130.0;
+// Taylor remainder allowed per path in the absorption expansion (relative amplitude).
+constexpr double kTaylorTolerance = 1e-6;
+// Absorption filters are truncated where they fall below this fraction of their peak.
+constexpr double kFilterTailTolerance = 1e-10;
+
+// Smooth (C-infinity) taper: 1 up to pb, 0 from fs / 2, so that the absorption filter's
+// periodic spectrum has no kink at fs / 2 and its impulse response is short.
+double Taper(double f, double pb, double f_stop) {
+  if (f <= pb) return 1.0;
+  if (f >= f_stop) return 0.0;
+  const double u = (f - pb) / (f_stop - pb);
+  const double a = std::exp(-1.0 / u), b = std::exp(-1.0 / (1.0 - u));
+  return b / (a + b);
+}
+
+}  // namespace
+
+bool RenderOptions::IsValid(std::string* error) const {
+  std::ostringstream s;
+  if (!std::isfinite(sample_rate_hz) || sample_rate_hz <= 0.0) {
+    s << "sample_rate_hz = " << sample_rate_hz << ": must be finite and > 0";
+    return Fail(error, s.str());
+  }
+  if (n_samples < 0) {
+    s << "n_samples = " << n_samples << ": must be >= 0";
+    return Fail(error, s.str());
+  }
+  if (!std::isfinite(start_s)) {
+    s << "start_s = " << start_s << ": must be finite";
+    return Fail(error, s.str());
+  }
+  if (!std::isfinite(passband_hz) || passband_hz < 0.0 || passband_hz > 0.4 * sample_rate_hz) {
+    s << "passband_hz = " << passband_hz << ": must be 0 (fs / 8) or in (0, 0.4 fs = "
+      << 0.4 * sample_rate_hz << "]";
+    return Fail(error, s.str());
+  }
+  if (segment_samples < 0 || (segment_samples > 0 && segment_samples < 16)) {
+    s << "segment_samples = " << segment_samples << ": must be 0 (automatic) or >= 16";
+    return Fail(error, s.str());
+  }
+  return true;
+}
+
+FractionalDelayKernel::FractionalDelayKernel(double sample_rate_hz, double passband_hz)
+    : sample_rate_hz_(sample_rate_hz), passband_hz_(passband_hz > 0.0 ? passband_hz : sample_rate_hz / 8.0) {
+  if (!std::isfinite(sample_rate_hz) || sample_rate_hz <= 0.0 || !std::isfinite(passband_hz_) ||
+      passband_hz_ <= 0.0 || passband_hz_ > 0.4 * sample_rate_hz * (1 + 1e-12)) {
+    throw UpsimError("FractionalDelayKernel: need fs > 0 and 0 < passband_hz <= 0.4 fs");
+  }
+  // Kaiser's design rule: length (A - 8) / (2.285 dw), dw the transition width (rad/sample)
+  // between the passband edge and its alias mirror about fs / 2; beta = 0.1102 (A - 8.7).
+  const double dw = kTwoPi * (1.0 - 2.0 * passband_hz_ / sample_rate_hz);
+  const double length = (kKernelAttenuationDb - 8.0) / (2.285 * dw);
+  half_width_ = std::max(2, static_cast<int>(std::ceil(length / 2.0)));
+  beta_ = 0.1102 * (kKernelAttenuationDb - 8.7);
+  inv_i0_beta_ = 1.0 / BesselI0(beta_);
+}
+
+long FractionalDelayKernel::Taps(double x, double* taps) const {
+  const double fl = std::floor(x);
+  const long first = static_cast<long>(fl) - half_width_ + 1;
+  const double frac = x - fl;  // [0, 1)
+  // sin(pi (n - x)) alternates in sign with n: one sine per arrival.
+  const double s0 = std::sin(kPi * (static_cast<double>(-half_width_ + 1) - frac));
+  const double inv_h = 1.0 / half_width_;
+  double sign = 1.0;
+  for (int i = 0; i < 2 * half_width_; ++i, sign = -sign) {
+    const double t = static_cast<double>(i - half_width_ + 1) - frac;  // n - x, in (-H, H]
+    const double r = t * inv_h;
+    const double w = BesselI0(beta_ * std::sqrt(std::max(0.0, 1.0 - r * r))) * inv_i0_beta_;
+    const double sinc = std::abs(t) < 1e-12 ? 1.0 : sign * s0 / (kPi * t);
+    taps[i] = w * sinc;
+  }
+  return first;
+}
+
+namespace {
+
+void RenderLossless(const std::vector<ImageSource>& images, const FractionalDelayKernel& kernel,
+                    const RenderOptions& o, double* out) {
+  const double fs = o.sample_rate_hz;
+  const long n = o.n_samples;
+  const int size = kernel.size();
+  std::vector<double> taps(size);
+  for (const ImageSource& im : images) {
+    const double x = (im.delay_s - o.start_s) * fs;
+    if (!(x > -size && x < n + size)) continue;
+    const long first = kernel.Taps(x, taps.data());
+    const long lo = std::max(0L, first), hi = std::min(n, first + size);
+    for (long i = lo; i < hi; ++i) out[i] += im.gain * taps[i - first];
+  }
+}
+
+void RenderAbsorbing(const std::vector<ImageSource>& images, const Medium& medium,
+                     const FractionalDelayKernel& kernel, const RenderOptions& o, double* out) {
+  const double fs = o.sample_rate_hz;
+  const long n = o.n_samples;
+  const double pb = kernel.passband_hz();
+  const int H = kernel.half_width();
+  const double ln10_20 = std::log(10.0) / 20.0;
+
+  // Arrival positions, in samples from out[0], and the longest path.
+  std::vector<int> order(images.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<double> x(images.size());
+  double d_max = 0.0;
+  for (size_t k = 0; k < images.size(); ++k) {
+    x[k] = (images[k].delay_s - o.start_s) * fs;
+    d_max = std::max(d_max, images[k].path_m);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return x[a] < x[b]; });
+
+  // Half-length of the absorption filter of the longest path: measured on its impulse response.
+  int ha = 0;
+  for (int n_test = 4096;; n_test *= 2) {
+    RealFft fft(n_test);
+    std::vector<Complex> spec(fft.spectrum_size());
+    for (int b = 0; b < fft.spectrum_size(); ++b) {
+      const double f = b * fs / n_test;
+      spec[b] = Taper(f, pb, fs / 2) * std::exp(-medium.absorption_db_per_m(f) * ln10_20 * d_max);
+    }
+    std::vector<double> a(n_test);
+    fft.Inverse(spec.data(), a.data());
+    double peak = 0.0;
+    for (double v : a) peak = std::max(peak, std::abs(v));
+    int last = 0;
+    for (int i = 0; i <= n_test / 2; ++i)
+      if (std::abs(a[i]) > kFilterTailTolerance * peak) last = i;
+    if (last < n_test / 4 || n_test >= (1 << 24)) {
+      ha = last + 4;
+      break;
+    }
+  }
+  const int margin = H + ha;
+  int seg = o.segment_samples > 0 ? o.segment_samples : std::max(1024, 4 * margin);
+  const int n_fft = NextFastFftSize(seg + 2 * margin + 1);
+  RealFft fft(n_fft);
+  const int n_bins = fft.spectrum_size();
+  std::vector<double> gamma(n_bins), taper(n_bins);
+  for (int b = 0; b < n_bins; ++b) {
+    const double f = b * fs / n_fft;
+    gamma[b] = medium.absorption_db_per_m(f) * ln10_20;
+    taper[b] = Taper(f, pb, fs / 2) / n_fft;  // includes the inverse FFT's 1/N
+  }
+  const double gamma_pb = medium.absorption_db_per_m(pb) * ln10_20;
+
+  std::vector<std::vector<double>> trains;
+  std::vector<std::vector<Complex>> spectra;
+  std::vector<Complex> y_spec(n_bins);
+  std::vector<double> y(n_fft), taps(kernel.size());
+
+  size_t i0 = 0;
+  while (i0 < order.size()) {
+    const double xs = x[order[i0]];
+    const long s_index = static_cast<long>(std::floor(xs / seg));
+    const long origin = s_index * seg - margin;  // out index of buffer sample 0
+    size_t i1 = i0;
+    double d_lo = 1e300, d_hi = -1e300;
+    while (i1 < order.size() && std::floor(x[order[i1]] / seg) == static_cast<double>(s_index)) {
+      d_lo = std::min(d_lo, images[order[i1]].path_m);
+      d_hi = std::max(d_hi, images[order[i1]].path_m);
+      ++i1;
+    }
+    // Segment entirely outside the output: skip it.
+    if (origin + n_fft <= 0 || origin >= n) {
+      i0 = i1;
+      continue;
+    }
+    const double d0 = 0.5 * (d_lo + d_hi), dev = 0.5 * (d_hi - d_lo);
+    // Taylor order: (gamma dev)^(M+1) / (M+1)! <= tolerance at the passband edge.
+    int m_order = 0;
+    {
+      const double z = gamma_pb * dev;
+      double term = z;  // z^(M+1)/(M+1)! for M = 0
+      while (term > kTaylorTolerance && m_order < 20) {
+        ++m_order;
+        term *= z / (m_order + 1);
+      }
+    }
+    if (static_cast<int>(trains.size()) < m_order + 1) {
+      trains.resize(m_order + 1, std::vector<double>(n_fft));
+      spectra.resize(m_order + 1, std::vector<Complex>(n_bins));
+    }
+    for (int m = 0; m <= m_order; ++m) std::fill(trains[m].begin(), trains[m].end(), 0.0);
+    for (size_t i = i0; i < i1; ++i) {
+      const ImageSource& im = images[order[i]];
+      const long first = kernel.Taps(x[order[i]] - origin, taps.data());
+      const double delta = im.path_m - d0;
+      double w = im.gain;
+      for (int m = 0; m <= m_order; ++m, w *= delta) {
+        double* t = trains[m].data() + first;
+        for (int j = 0; j < kernel.size(); ++j) t[j] += w * taps[j];
+      }
+    }
+    for (int m = 0; m <= m_order; ++m) fft.Forward(trains[m].data(), spectra[m].data());
+    for (int b = 0; b < n_bins; ++b) {
+      Complex term = taper[b] * std::exp(-gamma[b] * d0);
+      Complex acc = spectra[0][b] * term;
+      for (int m = 1; m <= m_order; ++m) {
+        term *= -gamma[b] / m;
+        acc += spectra[m][b] * term;
+      }
+      y_spec[b] = acc;
+    }
+    fft.Inverse(y_spec.data(), y.data());
+    const long lo = std::max(0L, -origin), hi = std::min<long>(n_fft, n - origin);
+    for (long i = lo; i < hi; ++i) out[origin + i] += y[i];
+    i0 = i1;
+  }
+}
+
+}  // namespace
+
+void RenderImpulseResponse(const std::vector<ImageSource>& images, const Medium& medium,
+                           const RenderOptions& options, double* out) {
+  std::string error;
+  if (!options.IsValid(&error)) throw UpsimError("RenderImpulseResponse: " + error);
+  if (options.n_samples == 0 || images.empty()) return;
+  const FractionalDelayKernel kernel(options.sample_rate_hz, options.passband_hz);
+  if (medium.has_absorption()) {
+    RenderAbsorbing(images, medium, kernel, options, out);
+  } else {
+    RenderLossless(images, kernel, options, out);
+  }
+}
+
+Signal RenderImpulseResponse(const std::vector<ImageSource>& images, const Medium& medium,
+                             const RenderOptions& options) {
+  Signal s;
+  s.sample_rate_hz = options.sample_rate_hz;
+  s.start_s = options.start_s;
+  s.samples.assign(std::max(0, options.n_samples), 0.0);
+  RenderImpulseResponse(images, medium, options, s.samples.data());
+  return s;
+}
+
+void AddDelayedCopy(const FractionalDelayKernel& kernel, const Signal& in, double delay_s, double gain,
+                    Signal* record) {
+  if (!record || in.sample_rate_hz != record->sample_rate_hz || in.sample_rate_hz != kernel.sample_rate_hz()) {
+    throw UpsimError("AddDelayedCopy: the signal, the record and the kernel must share one sample rate");
+  }
+  if (!std::isfinite(delay_s) || !std::isfinite(gain)) throw UpsimError("AddDelayedCopy: non-finite delay or gain");
+  const double fs = in.sample_rate_hz;
+  const long n_in = static_cast<long>(in.samples.size());
+  const long n_out = static_cast<long>(record->samples.size());
+  const double x = (in.start_s + delay_s - record->start_s) * fs;
+  const int size = kernel.size();
+  if (n_in == 0 || x + n_in + size < 0 || x - size > n_out) return;
+  double taps[128];
+  std::vector<double> big;
+  double* t = taps;
+  if (size > 128) {
+    big.resize(size);
+    t = big.data();
+  }
+  const long first = kernel.Taps(x, t);
+  const double* src = in.samples.data();
+  double* dst = record->samples.data();
+  // record[first + i + m] += gain taps[i] in[m]
+  for (int i = 0; i < size; ++i) {
+    const double g = gain * t[i];
+    const long shift = first + i;
+    const long m_lo = std::max(0L, -shift), m_hi = std::min(n_in, n_out - shift);
+    for (long m = m_lo; m < m_hi; ++m) dst[shift + m] += g * src[m];
+  }
+}
+
+void AddDelayedCopy(const Signal& in, double delay_s, double gain, Signal* record) {
+  const FractionalDelayKernel kernel(in.sample_rate_hz);
+  AddDelayedCopy(kernel, in, delay_s, gain, record);
+}
+
+}  // namespace upsim::acoustics

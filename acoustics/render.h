@@ -1,0 +1,92 @@
+// Rendering: image sources -> a band-limited room impulse response at the scene rate.
+//
+// What is rendered: h(t) = sum_k g_k a(t - tau_k; d_k), sampled at t = start_s + n / fs, where
+// g_k = image gain (reflection / (4 pi path), already in ImageSource), tau_k = delay_s and
+// a(.; d) the zero-phase band-limited impulse response of ISO 9613-1 absorption along d metres,
+// i.e. A(f, d) = 10^(-alpha(f) d / 20) applied across the whole band of every path (not one
+// number per path). The analytic transfer function is
+//   H(f) = sum_k g_k A(f, d_k) exp(-j 2 pi f tau_k).
+//
+// Time axis: t = 0 is the emission instant; no latency is added. Each arrival is a short
+// NON-CAUSAL kernel centred on its exact (fractional) arrival time: a Kaiser-windowed sinc
+// (a few samples either side) and, with absorption, the zero-phase absorption filter (wider
+// for long paths). Energy therefore appears a few samples before tau_k, by design: that is
+// what an exact fractional delay of a band-limited signal looks like.
+//
+// Accuracy (tested): on the DFT of N samples covering every arrival plus 1 ms, at bins
+// f <= passband_hz (default fs / 8), the relative L2 error against H(f) is below 1e-5 without
+// absorption and 1e-4 with it. Above passband_hz the response rolls off smoothly to zero at
+// fs / 2 (no aliasing into the passband); keep signals below passband_hz.
+//
+// Method: without absorption each image adds 2 * half_width taps (cost O(images)). With
+// absorption images are grouped by arrival time into segments; within a segment A(f, d_k) =
+// A(f, d0) exp(-gamma(f) (d_k - d0)) is expanded in a Taylor series in (d_k - d0) to the order
+// that meets the bound, each term rendered as a weighted impulse train and filtered by FFT
+// (overlap-add), so the cost is O(images + segments * FFT).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "acoustics/image_source.h"
+#include "acoustics/medium.h"
+#include "engine/core/signal.h"
+
+namespace upsim::acoustics {
+
+struct RenderOptions {
+  double sample_rate_hz = 1e6;  // > 0
+  int n_samples = 0;            // >= 0: out holds n_samples values
+  double start_s = 0.0;         // time of out[0] (0: the emission instant)
+  // Band over which the accuracy bound holds; 0: fs / 8. Must be <= 0.4 fs (kernels grow
+  // as passband_hz approaches fs / 2).
+  double passband_hz = 0.0;
+  // Absorption segment length in samples; 0: automatic (1024).
+  int segment_samples = 0;
+
+  bool IsValid(std::string* error) const;
+};
+
+// The fractional-delay interpolation kernel shared by every renderer: a Kaiser-windowed sinc
+// with cut-off fs / 2, designed so that its response is flat (error < 1e-6) up to passband_hz
+// and its aliases stay below 1e-6 there. Immutable after construction; thread-safe.
+class FractionalDelayKernel {
+ public:
+  // passband_hz = 0 means fs / 8. Throws UpsimError unless 0 < passband_hz <= 0.4 fs.
+  explicit FractionalDelayKernel(double sample_rate_hz, double passband_hz = 0.0);
+
+  double sample_rate_hz() const { return sample_rate_hz_; }
+  double passband_hz() const { return passband_hz_; }
+  int half_width() const { return half_width_; }
+  int size() const { return 2 * half_width_; }
+  // Taps of a unit impulse at fractional sample position x: taps[i] is the value at sample
+  // first + i, i in [0, size()). Returns first. taps must hold size() values.
+  long Taps(double x, double* taps) const;
+
+ private:
+  double sample_rate_hz_;
+  double passband_hz_;
+  int half_width_;
+  double beta_;
+  double inv_i0_beta_;
+};
+
+// Adds the rendered response of images into out[0 .. n_samples) (taps falling outside are
+// dropped). Throws UpsimError when options are not valid.
+void RenderImpulseResponse(const std::vector<ImageSource>& images, const Medium& medium,
+                           const RenderOptions& options, double* out);
+
+// Same, returned as a Signal starting at options.start_s.
+Signal RenderImpulseResponse(const std::vector<ImageSource>& images, const Medium& medium,
+                             const RenderOptions& options);
+
+// record += gain * in(t - delay_s), with in treated as band-limited below the kernel's passband
+// (same accuracy class as RenderImpulseResponse; no absorption). Both signals must share one
+// sample rate (UpsimError otherwise); parts of the copy outside the record are dropped.
+// Cost: 2 * half_width multiply-adds per sample of in. Thread-safe given a distinct record.
+void AddDelayedCopy(const Signal& in, double delay_s, double gain, Signal* record);
+// The same with a kernel made once by the caller (passband other than fs / 8, or many calls).
+void AddDelayedCopy(const FractionalDelayKernel& kernel, const Signal& in, double delay_s, double gain,
+                    Signal* record);
+
+}  // namespace upsim::acoustics
