@@ -1,0 +1,119 @@
+// Band-limited FFT correlation machinery shared by the TOF estimators (xcorr, threshold's
+// envelope detector, phase_mvs's coarse stage, template_xcorr).
+//
+// RecordTransform: one real FFT of a record zero-padded to N.
+// BandMatchedFilter: a reference spectrum kept on a band [k_lo, k_hi] of the N-point grid, with
+//   * Correlate(): Z[k] = X[k] conj(S[k]) w_k / N on the band, and the decimated analytic
+//     correlation by one small complex inverse FFT of size M (see tof_xcorr.h, steps 2-4);
+//   * Analytic(t): the exact analytic correlation at any lag t (in samples, may be fractional or
+//     negative), c_a(t) = sum_band Z[k] exp(j 2 pi k t / N), with w_k = 2 (1 for DC and Nyquist),
+//     so that Re c_a(n) is the (band-limited) linear correlation sum_m x[m] s[m - n] whenever the
+//     lag n does not wrap around the N-point circle.
+//   With unit_weights the filter is S[k] = 1 on the band: c_a(t) is then the analytic signal of
+//   the band-passed record at sample time t (the band is still chosen from the reference).
+// All buffers are per call (Work); the objects are immutable after construction.
+#pragma once
+
+#include <complex>
+#include <cstddef>
+#include <memory>
+#include <new>
+#include <vector>
+
+#include "engine/core/fft.h"
+
+namespace upsim::positioning {
+
+// Uninitialised FFTW-aligned storage (no zero fill: the estimators write what they read).
+template <class T>
+class AlignedBuffer {
+ public:
+  AlignedBuffer() = default;
+  explicit AlignedBuffer(std::size_t n) { Resize(n); }
+  ~AlignedBuffer() { fftw_free(data_); }
+  AlignedBuffer(const AlignedBuffer&) = delete;
+  AlignedBuffer& operator=(const AlignedBuffer&) = delete;
+  void Resize(std::size_t n) {
+    if (n <= capacity_) {
+      size_ = n;
+      return;
+    }
+    fftw_free(data_);
+    data_ = static_cast<T*>(fftw_malloc(n * sizeof(T)));
+    if (!data_ && n) throw std::bad_alloc();
+    capacity_ = size_ = n;
+  }
+  T* data() { return data_; }
+  const T* data() const { return data_; }
+  std::size_t size() const { return size_; }
+  T& operator[](std::size_t i) { return data_[i]; }
+  const T& operator[](std::size_t i) const { return data_[i]; }
+
+ private:
+  T* data_ = nullptr;
+  std::size_t size_ = 0, capacity_ = 0;
+};
+
+class RecordTransform {
+ public:
+  explicit RecordTransform(int fft_size);
+  int fft_size() const { return fft_.size(); }
+  int spectrum_size() const { return fft_.spectrum_size(); }
+
+  struct Work {
+    AlignedBuffer<double> padded;
+    AlignedBuffer<Complex> spectrum;  // N/2 + 1 bins after Forward()
+  };
+  // samples: n <= N values; zero-padded to N.
+  void Forward(const double* samples, int n, Work* work) const;
+
+ private:
+  RealFft fft_;
+};
+
+class BandMatchedFilter {
+ public:
+  // reference: real samples (length <= fft_size); band_loss: see tof_xcorr.h step 2;
+  // oversampling: M >= oversampling x band bins (capped at fft_size).
+  BandMatchedFilter(const std::vector<double>& reference, int fft_size, double band_loss,
+                    bool unit_weights = false, int oversampling = 4);
+
+  struct Work {
+    AlignedBuffer<Complex> product;   // Z on the band (band_bins values)
+    AlignedBuffer<Complex> baseband;  // M values: decimated analytic correlation / phase factor
+    AlignedBuffer<Complex> scratch;   // M values
+  };
+  // record_spectrum: N/2 + 1 bins of the record (RecordTransform::Work::spectrum).
+  void Correlate(const Complex* record_spectrum, Work* work) const;
+  // Only the band product (no decimated transform).
+  void Product(const Complex* record_spectrum, Work* work) const;
+
+  // After Correlate(): the decimated analytic correlation at grid index m in [0, M), i.e. at lag
+  // m * lag_step_samples() (indices m > M/2 stand for the negative lags (m - M) * step).
+  Complex DecimatedAnalytic(const Work& work, int m) const;
+  double DecimatedEnvelopeSquared(const Work& work, int m) const { return std::norm(work.baseband[m]); }
+
+  // After Product() or Correlate(): exact values at lag t (samples).
+  Complex Analytic(const Work& work, double lag) const;
+  // c_a and its first two derivatives with respect to the lag in samples.
+  void AnalyticWithDerivatives(const Work& work, double lag, Complex* c, Complex* d1, Complex* d2) const;
+
+  int fft_size() const { return n_; }
+  int band_lo() const { return k_lo_; }
+  int band_hi() const { return k_hi_; }
+  int band_bins() const { return k_hi_ - k_lo_ + 1; }
+  int decimated_size() const { return m_; }
+  double lag_step_samples() const { return static_cast<double>(n_) / m_; }
+  // Power-weighted mean frequency of |S|^2 on the band, in cycles per sample.
+  double mean_frequency_cycles_per_sample() const { return mean_frequency_; }
+  // sum of reference^2.
+  double reference_energy() const { return energy_; }
+
+ private:
+  int n_ = 0, k_lo_ = 0, k_hi_ = 0, k_c_ = 0, m_ = 0;
+  double mean_frequency_ = 0.0, energy_ = 0.0;
+  std::vector<Complex> weights_;  // conj(S[k]) w_k / N on the band
+  std::unique_ptr<ComplexFft> small_;
+};
+
+}  // namespace upsim::positioning

@@ -1,0 +1,96 @@
+// phase_mvs: cross-correlation + per-hop phase refinement + minimum-variance search
+// (Saad, Bleakley and Dobson 2011, section III-B, eq. 7-14), for frequency-hopping emissions.
+//
+// Conventions: see tof_estimator.h. Hops are given relative to the emission start (the
+// reference's sample 0): hop m spans [start_s, start_s + duration_s) at frequency_hz. On the
+// sample grid hop m is the reference samples a_m = ceil(start_s fs) .. b_m = ceil((start_s +
+// duration_s) fs) - 1 (L_m = b_m - a_m + 1 samples).
+//
+// Algorithm, for a record y and the reference x:
+//   1. Coarse stage: an xcorr estimator (options.xcorr; Saad: earliest peak 0.7) gives the TOF,
+//      rounded to the integer lag l_cross of the record grid.
+//   2. For every integer candidate lag l in [l_cross - floor(W/2), l_cross + ceil(W/2)]
+//      (W = window_samples, W + 1 candidates) and every hop m, the single-bin DFTs at the hop's
+//      carrier w_m = 2 pi f_m / fs over the hop's samples
+//        X_m = sum_{n=0}^{L_m-1} x[a_m + n] e^{-j w_m n},  Y_m(l) = sum_n y[l + a_m + n] e^{-j w_m n}
+//      give the cross-spectral density G_m(l) = X_m conj(Y_m(l)) (eq. 7) and the phase shift
+//      phi_m(l) = arg G_m(l) in (-pi, pi] (eq. 9): the residual delay of y behind x shifted by l
+//      is dtau_m(l) = phi_m / w_m seconds... in samples phi_m / w_m (eq. 12, in time not range).
+//      Y_m(l) for all l comes from one running (prefix) sum of y[n] e^{-j w_m n} per hop:
+//      O(W + L_m) per hop, no transform.
+//   3. dtau(l) = mean_m dtau_m(l) (eq. 13) and V(l) = mean_m (dtau(l) - dtau_m(l))^2 (eq. 14).
+//      The candidate with the least V wins (Saad III-B4); TOF = (l + dtau(l)) / fs on the
+//      record grid, converted by the convention of tof_estimator.h. Within half the shortest
+//      carrier period of the truth every candidate gives the same consistent residual; one
+//      carrier period away the hops disagree (their periods differ) and V is large.
+// With window_samples = 0 this is the plain phase-shift refinement of the coarse estimate
+// (which cannot correct a coarse error beyond half a carrier period).
+//
+// quality: the hop coherence |mean_m exp(j w_m (dtau_m - dtau))| of the winning candidate, in
+// [0, 1] (1: all hops agree). Status kAmbiguous (with the estimate) when it is below
+// min_coherence; otherwise the coarse stage's status when that is not kOk.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/core/signal.h"
+#include "positioning/tof_estimator.h"
+#include "positioning/tof_xcorr.h"
+
+namespace upsim::positioning {
+
+struct PhaseHop {
+  double start_s = 0.0;       // relative to the emission start (reference sample 0)
+  double duration_s = 0.0;    // > 0
+  double frequency_hz = 0.0;  // carrier of the hop, in (0, fs/2)
+};
+
+struct PhaseMvsOptions {
+  XcorrOptions xcorr = DefaultCoarse();  // coarse stage
+  std::vector<PhaseHop> hops;            // required (at least one; Saad uses 16)
+  int window_samples = 400;              // W: W + 1 integer candidates (Saad: 400); >= 0
+  double min_coherence = 0.0;            // kAmbiguous below this hop coherence, in [0, 1]
+  bool IsValid(std::string* error) const;
+
+  // Saad's coarse stage: no refinement, earliest peak at 0.7.
+  static XcorrOptions DefaultCoarse() {
+    XcorrOptions o;
+    o.refine = TofRefine::kNone;
+    o.earliest_peak = 0.7;
+    return o;
+  }
+};
+
+class PhaseMvsTofEstimator final : public TofEstimator {
+ public:
+  PhaseMvsTofEstimator(const Signal& reference, const PhaseMvsOptions& options, int record_samples,
+                       double sample_rate_hz);
+  ~PhaseMvsTofEstimator() override;
+  // Also refuses hops outside the reference, hop frequencies at or above fs/2, and a window
+  // larger than the record.
+  static bool IsValidSetup(const Signal& reference, const PhaseMvsOptions& options, int record_samples,
+                           double sample_rate_hz, std::string* error);
+
+  TofEstimate Estimate(const Signal& record) const override;
+  // Steps 2-3 only, around a given coarse TOF (for tests and for callers with their own coarse
+  // stage). The record must pass IsUsableRecord.
+  TofEstimate EstimateFrom(const Signal& record, double coarse_tof_s) const;
+  const char* type() const override { return "phase_mvs"; }
+
+ private:
+  struct Hop {
+    int offset = 0, length = 0;
+    double omega = 0.0;  // radians per sample
+    Complex x = 0.0;     // X_m
+  };
+  PhaseMvsOptions options_;
+  double reference_start_s_ = 0.0;
+  int record_samples_ = 0;
+  double sample_rate_hz_ = 0.0;
+  std::vector<Hop> hops_;
+  std::unique_ptr<XcorrTofEstimator> coarse_;
+};
+
+}  // namespace upsim::positioning

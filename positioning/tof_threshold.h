@@ -1,0 +1,71 @@
+// threshold: the first crossing of a detection level (Pullano 2020's baseline).
+//
+// Conventions: see tof_estimator.h. The detector output d[n] is either the rectified record
+// |x[n]| (full rate, no transform) or the ENVELOPE |x_a(t)| of the record band-passed to the
+// reference's band (the analytic signal on the decimated grid of tof_band_correlator.h, one real
+// FFT of the record and one small complex FFT).
+//
+// The level is either
+//   * noise_multiple x the RMS of d over the leading part of the record,
+//     [record.start_s, record.start_s + noise_window_s), which must hold noise only; or
+//   * fraction_of_max x the maximum of d in the search window.
+// The crossing is the first sample in the search window with d >= level; its time is refined by
+// linear interpolation between that sample and the one before. A threshold detector fires on the
+// rising edge, some time after the arrival of the reference's sample 0 (the rise time of the
+// pulse to the level): TOF = crossing time - reference.start_s - delay_compensation_s, with
+// delay_compensation_s to be calibrated by the user (0 by default: the raw, biased crossing).
+// quality: max of d in the window / level (>= 1 when a crossing exists).
+// Status: kNoPeak when d never reaches the level in the window; kOutOfRange when the window
+// holds no sample of the record; kInvalidInput for bad records (see tof_estimator.h).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "engine/core/signal.h"
+#include "positioning/tof_band_correlator.h"
+#include "positioning/tof_estimator.h"
+
+namespace upsim::positioning {
+
+enum class ThresholdDetector : int { kRectified = 0, kEnvelope = 1 };
+enum class ThresholdLevel : int { kNoiseMultiple = 0, kFractionOfMax = 1 };
+// "rectified" / "envelope", "noise_multiple" / "fraction_of_max".
+bool ParseThresholdDetector(const std::string& name, ThresholdDetector* detector);
+bool ParseThresholdLevel(const std::string& name, ThresholdLevel* level);
+
+struct ThresholdOptions {
+  TofSearchWindow window;                                   // where a crossing counts
+  ThresholdDetector detector = ThresholdDetector::kRectified;
+  ThresholdLevel level = ThresholdLevel::kNoiseMultiple;
+  double noise_multiple = 5.0;       // level = this x noise RMS (kNoiseMultiple), > 0
+  double noise_window_s = 1e-3;      // leading noise-only part of the record (kNoiseMultiple), > 0
+  double fraction_of_max = 0.5;      // level = this x max (kFractionOfMax), in (0, 1]
+  double delay_compensation_s = 0.0; // subtracted from the crossing time (calibrated rise time)
+  double band_loss = 1e-4;           // envelope detector: band tolerance as in tof_xcorr.h
+  bool IsValid(std::string* error) const;
+};
+
+class ThresholdTofEstimator final : public TofEstimator {
+ public:
+  // The reference gives only its start time and (for the envelope detector) its band.
+  ThresholdTofEstimator(const Signal& reference, const ThresholdOptions& options, int record_samples,
+                        double sample_rate_hz);
+  ~ThresholdTofEstimator() override;
+  // Also refuses a noise window longer than the record.
+  static bool IsValidSetup(const Signal& reference, const ThresholdOptions& options, int record_samples,
+                           double sample_rate_hz, std::string* error);
+  TofEstimate Estimate(const Signal& record) const override;
+  const char* type() const override { return "threshold"; }
+
+ private:
+  ThresholdOptions options_;
+  double reference_start_s_ = 0.0;
+  int reference_samples_ = 0;
+  int record_samples_ = 0;
+  double sample_rate_hz_ = 0.0;
+  std::unique_ptr<RecordTransform> transform_;
+  std::unique_ptr<BandMatchedFilter> band_;  // envelope detector only
+};
+
+}  // namespace upsim::positioning

@@ -1,0 +1,114 @@
+// xcorr: the FFT matched filter (cross-correlation with the reference), with earliest-peak search
+// (Saad 2011 III-B2, Khyam 2017 section 5) and sub-sample refinement.
+//
+// Conventions: see tof_estimator.h (TOF = arrival of the reference's sample 0 minus
+// reference.start_s). The reference may be the bare emission or its transducer-filtered version.
+//
+// How the correlation is computed (exact to the stated band tolerance, cheap at 1 MHz):
+//   1. One real FFT of the record, zero-padded to N (N = NextFastFftSize(record_samples), or
+//      record_samples + reference_samples - 1 with allow_partial_overlap).
+//   2. The reference spectrum S[k] is kept only on the band [k_lo, k_hi]: the smallest
+//      contiguous band whose dropped energy sum |S|^2 AND dropped "carrier" energy
+//      sum f^2 |S|^2 are both at most band_loss of their totals. Dropping a real, even part of
+//      the cross-spectrum |S|^2 exp(-j w tau) leaves the noise-free correlation symmetric
+//      about tau (no bias); it costs at most band_loss of the matched-filter SNR.
+//   3. Z[k] = X[k] conj(S[k]) on the band is shifted to baseband and inverse-transformed by a
+//      small complex FFT of size M (M >= 2 x band bins): the analytic correlation
+//      c_a(t) = (2/N) sum_band Z[k] exp(+j 2 pi k t / N) on a decimated lag grid of N/M samples.
+//      Its modulus is the correlation ENVELOPE; Re c_a is the (band-limited) correlation.
+//   4. Any value c_a(t) (and its derivatives) at an arbitrary lag t is evaluated exactly by the
+//      band sum; so full-rate correlation samples are computed only where they are needed.
+// No transform of size N other than the record's forward FFT is made.
+//
+// Which peak (on the ENVELOPE, because on a band-pass correlation the neighbouring carrier
+// cycle stands at about 0.9 of the peak):
+//   a. The highest envelope sample in the search window (min/max TOF, clipped to the lags the
+//      record holds in full: [0, record - reference] samples, or with allow_partial_overlap
+//      [-(reference - 1), record - 1]).
+//   b. earliest_peak = r > 0: searching back from the highest sample, the envelope is split into
+//      lobes, runs of consecutive samples above r times the highest value; the EARLIEST lobe in
+//      the window is taken and its highest sample is the arrival (Saad uses r = 0.7, Khyam 0.7).
+//      A run above r is one lobe however it ripples, so noise ripple on the flank of the main
+//      lobe is never taken for an earlier arrival; two arrivals closer than about 1/B merge
+//      into one lobe.
+//   c. The envelope maximum of that lobe is refined (parabola on |c_a|^2 of the three decimated
+//      samples, then Newton steps on |c_a(t)|^2 by exact evaluation) to t_env.
+//   d. Settling on the carrier: the phase of c_a(t_env) gives the nearest carrier crest,
+//      t_c = t_env - wrap(arg c_a(t_env)) / (2 pi f_bar), f_bar the power-weighted mean
+//      frequency of |S|^2; then, on the FULL-RATE integer lags, the sample nearest t_c is
+//      climbed to the local maximum of Re c_a (the correlation sample itself).
+//   e. Refinement of that carrier crest (refine): none -> that integer lag; parabolic -> the
+//      three-point parabola through the full-rate correlation samples at n-1, n, n+1;
+//      band_limited -> Newton iterations on d/dt Re c_a(t) = 0 from the parabolic value (the
+//      maximum of the continuous band-limited correlation, i.e. the ML delay).
+//   With use_envelope, steps d-e are replaced by the envelope maximum t_env itself (refine none:
+//   the best full-rate integer lag of |c_a|; parabolic: parabola through |c_a| at n-1, n, n+1;
+//   band_limited: the Newton value of c.), i.e. carrier phase is not exploited.
+//
+// quality: the normalised correlation coefficient at the chosen lag,
+//   Re c_a(t) / (||reference|| * ||record segment under the reference||), in [-1, 1].
+// Status: kNoPeak when quality < min_quality or the envelope is zero in the window; kOutOfRange
+// when the chosen maximum sits on the first or last lag of the search window (the true maximum
+// may lie outside it) or the window holds no lag at all; kInvalidInput for bad records.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "engine/core/signal.h"
+#include "positioning/tof_band_correlator.h"
+#include "positioning/tof_estimator.h"
+
+namespace upsim::positioning {
+
+struct XcorrOptions {
+  TofSearchWindow window;                 // TOF search interval (also the pulse-echo blanking)
+  TofRefine refine = TofRefine::kParabolic;
+  bool use_envelope = false;              // estimate from the envelope peak (no carrier phase)
+  double earliest_peak = 0.0;             // r in (0, 1]: earliest lobe above r x highest; 0: off
+  double min_quality = -1.0;              // kNoPeak below this normalised correlation (-1: never)
+  bool allow_partial_overlap = false;     // also search lags where the reference sticks out
+  double band_loss = 1e-4;                // band truncation tolerance (step 2 above), in (0, 0.1]
+  bool IsValid(std::string* error) const;
+};
+
+// What Estimate() found, in more detail (for phase_mvs, tests and diagnostics).
+struct XcorrResult {
+  TofEstimate estimate;
+  double envelope_tof_s = 0.0;  // t_env of step c, as a TOF
+  double peak_value = 0.0;      // Re c_a at the chosen lag (correlation units: sum ref x record)
+  double envelope_max = 0.0;    // highest envelope value in the window
+};
+
+class XcorrTofEstimator final : public TofEstimator {
+ public:
+  // reference: the emission (or its filtered version) at sample_rate_hz; records must have
+  // record_samples samples at the same rate. Throws UpsimError if IsValidSetup() is false.
+  XcorrTofEstimator(const Signal& reference, const XcorrOptions& options, int record_samples,
+                    double sample_rate_hz);
+  ~XcorrTofEstimator() override;
+
+  // options.IsValid(), a non-empty finite non-zero reference at sample_rate_hz, a reference no
+  // longer than the record, record_samples >= 2.
+  static bool IsValidSetup(const Signal& reference, const XcorrOptions& options, int record_samples,
+                           double sample_rate_hz, std::string* error);
+
+  TofEstimate Estimate(const Signal& record) const override;
+  XcorrResult EstimateDetailed(const Signal& record) const;
+  const char* type() const override { return "xcorr"; }
+
+  const XcorrOptions& options() const { return options_; }
+  const BandMatchedFilter& filter() const { return *filter_; }
+
+ private:
+  XcorrOptions options_;
+  Signal reference_meta_;  // rate and start (samples dropped)
+  int reference_samples_ = 0;
+  double reference_norm_ = 0.0;
+  int record_samples_ = 0;
+  double sample_rate_hz_ = 0.0;
+  std::unique_ptr<RecordTransform> transform_;
+  std::unique_ptr<BandMatchedFilter> filter_;
+};
+
+}  // namespace upsim::positioning
