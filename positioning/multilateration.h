@@ -45,6 +45,7 @@ struct MultilaterationOptions {
   bool use_bounds = false;
   Box bounds;
   MirrorChoice mirror = MirrorChoice::kInsideBounds;
+  double bounds_tolerance_m = 0.01;  // as in TrilaterationOptions
   bool compute_covariance = true;
   // Standard deviation of each arrival time, to scale the covariance; 0 = from the residuals when n > 4,
   // otherwise unit in metres of range (covariance per m^2 of range variance).

@@ -28,8 +28,9 @@
 //   s = range_sigma_m                              when range_sigma_m > 0 (ranges of sigma s for w = 1),
 //   s^2 = sum_i w_i e_i^2 / (n - 3)                when range_sigma_m = 0 and n > 3 (from the residuals),
 //   s = 1 (covariance per m^2 of range variance)   when range_sigma_m = 0 and n = 3.
-// With covariance_method = kCeres the same matrix (without the robust reweighting) is instead taken from
-// ceres::Covariance on the solved problem (slower; kept to cross-check the direct formula).
+// With covariance_method = kCeres, (J^T W J)^-1 is instead taken from ceres::Covariance (DENSE_SVD) on the
+// solved problem and scaled by the same s^2 (slower; kept to cross-check the direct formula). Without a
+// robust loss the two agree; with one, Ceres uses its own corrected Jacobian instead of rho'.
 #pragma once
 
 #include <Eigen/Core>
@@ -91,6 +92,9 @@ struct TrilaterationOptions {
   // The room, for use_bounds and for MirrorChoice::kInsideBounds (size zero = no room known).
   Box bounds;
   MirrorChoice mirror = MirrorChoice::kInsideBounds;
+  // For kInsideBounds: a mirror solution less than this far outside the bounds still counts as inside
+  // (range noise can push a solution near a wall slightly out).
+  double bounds_tolerance_m = 0.01;
   // Fill covariance_m2 (otherwise it is NaN); pdop/hdop/vdop are always computed.
   bool compute_covariance = true;
   CovarianceMethod covariance_method = CovarianceMethod::kJacobian;
