@@ -1,0 +1,54 @@
+// Diagnostics: the errors a scene file gets, each pinned to file, line and key path.
+//
+// Every check in the scene layer (the loader, the key table, the sweep expansion and, later,
+// module-level Validate() calls made by the engine) reports through one Diagnostics object, so
+// that `upsim validate` prints EVERY error of a file at once instead of stopping at the first.
+// One error prints as
+//
+//   scenes/lab.yaml:14: transmitters[0].position_m = [5, 1, 1]: outside the room (size_m = [4, 4, 4])
+//   ^file           ^line ^key path                  ^value as written  ^rule
+//
+// Conventions: lines are 1-based (0 = not known: the "line:" part is left out); the key path
+// uses dots between map keys and [i] for list elements (0-based), exactly as a sweep names keys;
+// the value is the text as written in the file, flow style for lists and maps (empty when the
+// key is missing; then " = value" is left out); the rule says what is wrong and, where it helps,
+// how to fix it. Diagnostics never throws.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace upsim::engine {
+
+struct Diagnostic {
+  std::string file;      // as given to ReadSceneDocument (e.g. "scenes/lab.yaml")
+  int line = 0;          // 1-based; 0 = unknown
+  std::string key_path;  // e.g. "transmitters[0].position_m"; empty for file-level errors
+  std::string value;     // as written, e.g. "[5, 1, 1]"; empty when not applicable
+  std::string rule;      // e.g. "outside the room (size_m = [4, 4, 4])"
+
+  // "file:line: key_path = value: rule", leaving out the parts that are empty or unknown.
+  std::string Format() const;
+};
+
+class Diagnostics {
+ public:
+  void Error(Diagnostic diagnostic);
+  void Error(const std::string& file, int line, const std::string& key_path, const std::string& value,
+             const std::string& rule);
+  // Appends every error of `other` (used to merge per-sweep-point checks), dropping exact
+  // duplicates of errors already held.
+  void Merge(const Diagnostics& other);
+
+  bool ok() const { return errors_.empty(); }
+  const std::vector<Diagnostic>& errors() const { return errors_; }
+  // One formatted error per line, in the order they were reported, each ending in '\n'.
+  std::string Format() const;
+  // True when some error's formatted text contains `text` (for tests and callers).
+  bool Contains(const std::string& text) const;
+
+ private:
+  std::vector<Diagnostic> errors_;
+};
+
+}  // namespace upsim::engine
