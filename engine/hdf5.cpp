@@ -1,0 +1,771 @@
+#include "engine/hdf5.h"
+
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+#include <set>
+
+#include "engine/core/errors.h"
+
+namespace upsim::engine::hdf5 {
+namespace {
+
+// The innermost message of HDF5's current error stack (then cleared).
+herr_t WalkErrors(unsigned n, const H5E_error2_t* e, void* data) {
+  auto* out = static_cast<std::string*>(data);
+  if (n == 0 && e && e->desc) *out = e->desc;
+  return 0;
+}
+
+std::string LibraryMessage() {
+  std::string message;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, WalkErrors, &message);
+  H5Eclear2(H5E_DEFAULT);
+  return message;
+}
+
+[[noreturn]] void Throw(const std::string& what) {
+  const std::string library = LibraryMessage();
+  throw UpsimError("HDF5: " + what + (library.empty() ? std::string() : " (" + library + ")"));
+}
+
+herr_t CloseType(hid_t id) { return H5Tclose(id); }
+herr_t CloseSpace(hid_t id) { return H5Sclose(id); }
+herr_t CloseAttribute(hid_t id) { return H5Aclose(id); }
+herr_t CloseDataset(hid_t id) { return H5Dclose(id); }
+herr_t CloseGroup(hid_t id) { return H5Gclose(id); }
+herr_t ClosePlist(hid_t id) { return H5Pclose(id); }
+herr_t CloseFile(hid_t id) { return H5Fclose(id); }
+
+Handle Check(hid_t id, Handle::Closer closer, const std::string& what) {
+  if (id < 0) Throw(what);
+  return Handle(id, closer);
+}
+
+void CheckStatus(herr_t status, const std::string& what) {
+  if (status < 0) Throw(what);
+}
+
+Handle VlenStringType(H5T_cset_t cset = H5T_CSET_UTF8) {
+  Handle type = Check(H5Tcopy(H5T_C_S1), CloseType, "H5Tcopy");
+  CheckStatus(H5Tset_size(type.get(), H5T_VARIABLE), "H5Tset_size");
+  CheckStatus(H5Tset_cset(type.get(), cset), "H5Tset_cset");
+  return type;
+}
+
+Handle ScalarSpace() { return Check(H5Screate(H5S_SCALAR), CloseSpace, "H5Screate"); }
+
+Handle SimpleSpace(const std::vector<hsize_t>& dims, const std::vector<hsize_t>* max_dims = nullptr) {
+  if (dims.empty()) return ScalarSpace();
+  return Check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), max_dims ? max_dims->data() : nullptr),
+               CloseSpace, "H5Screate_simple");
+}
+
+std::vector<hsize_t> SpaceDims(hid_t space) {
+  const int rank = H5Sget_simple_extent_ndims(space);
+  if (rank < 0) Throw("H5Sget_simple_extent_ndims");
+  std::vector<hsize_t> dims(rank);
+  if (rank > 0 && H5Sget_simple_extent_dims(space, dims.data(), nullptr) < 0) Throw("H5Sget_simple_extent_dims");
+  return dims;
+}
+
+std::size_t Product(const std::vector<hsize_t>& dims) {
+  std::size_t n = 1;
+  for (hsize_t d : dims) n *= static_cast<std::size_t>(d);
+  return n;
+}
+
+// An object creation property list that does not record modification times.
+Handle UntimedPlist(hid_t cls) {
+  Handle plist = Check(H5Pcreate(cls), ClosePlist, "H5Pcreate");
+  CheckStatus(H5Pset_obj_track_times(plist.get(), false), "H5Pset_obj_track_times");
+  return plist;
+}
+
+// Chunk dimensions of about target_bytes, trailing dimensions kept whole first.
+std::vector<hsize_t> ChunkDims(const std::vector<hsize_t>& dims, std::size_t element_bytes,
+                               std::size_t target_bytes) {
+  std::vector<hsize_t> chunk = dims;
+  const std::size_t target = std::max<std::size_t>(1, target_bytes / element_bytes);
+  for (std::size_t i = 0; i < chunk.size(); ++i) {
+    if (Product(chunk) <= target) break;
+    std::vector<hsize_t> trailing(chunk.begin() + i + 1, chunk.end());
+    const std::size_t rest = Product(trailing);
+    chunk[i] = std::clamp<hsize_t>(rest == 0 ? 1 : target / rest, 1, dims[i]);
+  }
+  return chunk;
+}
+
+template <typename T>
+struct TypeOf;
+template <>
+struct TypeOf<double> {
+  static hid_t Memory() { return H5T_NATIVE_DOUBLE; }
+  static hid_t File() { return H5T_IEEE_F64LE; }
+};
+template <>
+struct TypeOf<std::int32_t> {
+  static hid_t Memory() { return H5T_NATIVE_INT32; }
+  static hid_t File() { return H5T_STD_I32LE; }
+};
+template <>
+struct TypeOf<std::int64_t> {
+  static hid_t Memory() { return H5T_NATIVE_INT64; }
+  static hid_t File() { return H5T_STD_I64LE; }
+};
+template <>
+struct TypeOf<std::uint64_t> {
+  static hid_t Memory() { return H5T_NATIVE_UINT64; }
+  static hid_t File() { return H5T_STD_U64LE; }
+};
+
+void CheckName(const std::string& name, const char* what) {
+  if (name.empty() || name.find('/') != std::string::npos || name == "." || name == "..")
+    throw UpsimError(std::string("HDF5: invalid ") + what + " name '" + name + "'");
+}
+
+std::string ObjectPath(hid_t id) {
+  const ssize_t n = H5Iget_name(id, nullptr, 0);
+  if (n <= 0) return "?";
+  std::string path(static_cast<std::size_t>(n) + 1, '\0');
+  H5Iget_name(id, path.data(), path.size());
+  path.resize(static_cast<std::size_t>(n));
+  return path;
+}
+
+// Reads a string-typed attribute or dataset element set: `read(memtype, buffer)`.
+template <typename Reader>
+std::vector<std::string> ReadStrings(hid_t file_type, hid_t space, std::size_t count, Reader read,
+                                     const std::string& what) {
+  std::vector<std::string> out;
+  out.reserve(count);
+  if (H5Tget_class(file_type) != H5T_STRING) throw UpsimError("HDF5: " + what + " is not a string");
+  const htri_t is_variable = H5Tis_variable_str(file_type);
+  if (is_variable < 0) Throw(what);
+  const H5T_cset_t cset = H5Tget_cset(file_type);
+  if (is_variable) {
+    Handle mem = VlenStringType(cset);
+    std::vector<char*> buffer(count, nullptr);
+    if (count > 0) CheckStatus(read(mem.get(), buffer.data()), "reading " + what);
+    for (char* s : buffer) out.emplace_back(s ? s : "");
+    if (count > 0) H5Dvlen_reclaim(mem.get(), space, H5P_DEFAULT, buffer.data());
+  } else {
+    const std::size_t size = H5Tget_size(file_type);
+    Handle mem = Check(H5Tcopy(file_type), CloseType, "H5Tcopy");
+    std::vector<char> buffer(size * count + 1, '\0');
+    if (count > 0) CheckStatus(read(mem.get(), buffer.data()), "reading " + what);
+    for (std::size_t i = 0; i < count; ++i) {
+      std::string s(buffer.data() + i * size, size);
+      const std::size_t end = s.find('\0');
+      if (end != std::string::npos) s.resize(end);
+      if (H5Tget_strpad(file_type) == H5T_STR_SPACEPAD) s.erase(s.find_last_not_of(' ') + 1);
+      out.push_back(std::move(s));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+void SilenceLibraryErrors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+// ---------------------------------------------------------------------------------------------- Handle
+
+Handle& Handle::operator=(Handle&& other) noexcept {
+  if (this != &other) {
+    Reset();
+    id_ = other.id_;
+    closer_ = other.closer_;
+    other.id_ = -1;
+  }
+  return *this;
+}
+
+bool Handle::Reset() {
+  bool ok = true;
+  if (id_ >= 0 && closer_) ok = closer_(id_) >= 0;
+  if (!ok) H5Eclear2(H5E_DEFAULT);
+  id_ = -1;
+  return ok;
+}
+
+// ---------------------------------------------------------------------------------------------- options
+
+bool DatasetOptions::IsValid(std::string* error) const {
+  if (deflate_level < 0 || deflate_level > 9) return Fail(error, "deflate_level must be in 0..9");
+  if (chunk_target_bytes < 1024) return Fail(error, "chunk_target_bytes must be at least 1024");
+  return true;
+}
+
+std::size_t TableColumn::size() const {
+  switch (type) {
+    case ColumnType::kInt32: return i32.size();
+    case ColumnType::kInt64: return i64.size();
+    case ColumnType::kDouble: return f64.size();
+    case ColumnType::kString: return str.size();
+  }
+  return 0;
+}
+
+bool Table::IsValid(std::string* error) const {
+  std::set<std::string> names;
+  for (const TableColumn& c : columns) {
+    if (c.name.empty()) return Fail(error, "a table column has an empty name");
+    if (!names.insert(c.name).second) return Fail(error, "table column '" + c.name + "' appears twice");
+    if (c.size() != rows())
+      return Fail(error, "table column '" + c.name + "' has " + std::to_string(c.size()) + " rows, expected " +
+                             std::to_string(rows()));
+  }
+  return true;
+}
+
+const TableColumn* Table::Find(const std::string& name) const {
+  for (const TableColumn& c : columns)
+    if (c.name == name) return &c;
+  return nullptr;
+}
+
+// ---------------------------------------------------------------------------------------------- Location
+
+std::string Location::Path() const { return ObjectPath(id()); }
+
+bool Location::HasAttribute(const std::string& name) const {
+  const htri_t exists = H5Aexists(id(), name.c_str());
+  if (exists < 0) Throw("H5Aexists " + Path() + "@" + name);
+  return exists > 0;
+}
+
+namespace {
+herr_t CollectAttribute(hid_t, const char* name, const H5A_info_t*, void* data) {
+  static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+  return 0;
+}
+}  // namespace
+
+std::vector<std::string> Location::AttributeNames() const {
+  std::vector<std::string> names;
+  hsize_t index = 0;
+  CheckStatus(H5Aiterate2(id(), H5_INDEX_NAME, H5_ITER_INC, &index, CollectAttribute, &names),
+              "listing attributes of " + Path());
+  return names;
+}
+
+AttributeKind Location::KindOfAttribute(const std::string& name) const {
+  Handle attribute = Check(H5Aopen(id(), name.c_str(), H5P_DEFAULT), CloseAttribute,
+                           "no attribute " + Path() + "@" + name);
+  Handle type = Check(H5Aget_type(attribute.get()), CloseType, "H5Aget_type");
+  switch (H5Tget_class(type.get())) {
+    case H5T_INTEGER: return AttributeKind::kInteger;
+    case H5T_FLOAT: return AttributeKind::kFloat;
+    case H5T_STRING: return AttributeKind::kString;
+    default: return AttributeKind::kOther;
+  }
+}
+
+void Location::RemoveAttribute(const std::string& name) {
+  if (HasAttribute(name)) CheckStatus(H5Adelete(id(), name.c_str()), "deleting " + Path() + "@" + name);
+}
+
+namespace {
+void WriteAttribute(Location& where, const std::string& name, hid_t file_type, hid_t mem_type, hid_t space,
+                    const void* data) {
+  where.RemoveAttribute(name);
+  Handle attribute = Check(H5Acreate2(where.id(), name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT),
+                           CloseAttribute, "creating attribute " + where.Path() + "@" + name);
+  CheckStatus(H5Awrite(attribute.get(), mem_type, data), "writing attribute " + where.Path() + "@" + name);
+}
+}  // namespace
+
+void Location::SetAttribute(const std::string& name, double value) {
+  Handle space = ScalarSpace();
+  WriteAttribute(*this, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, space.get(), &value);
+}
+
+void Location::SetAttribute(const std::string& name, std::int64_t value) {
+  Handle space = ScalarSpace();
+  WriteAttribute(*this, name, H5T_STD_I64LE, H5T_NATIVE_INT64, space.get(), &value);
+}
+
+void Location::SetAttribute(const std::string& name, std::uint64_t value) {
+  Handle space = ScalarSpace();
+  WriteAttribute(*this, name, H5T_STD_U64LE, H5T_NATIVE_UINT64, space.get(), &value);
+}
+
+void Location::SetAttribute(const std::string& name, const std::string& value) {
+  Handle space = ScalarSpace();
+  Handle type = VlenStringType();
+  const char* pointer = value.c_str();
+  WriteAttribute(*this, name, type.get(), type.get(), space.get(), &pointer);
+}
+
+void Location::SetAttribute(const std::string& name, const std::vector<double>& values) {
+  Handle space = SimpleSpace({values.size()});
+  WriteAttribute(*this, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, space.get(), values.data());
+}
+
+void Location::SetAttribute(const std::string& name, const std::vector<std::string>& values) {
+  Handle space = SimpleSpace({values.size()});
+  Handle type = VlenStringType();
+  std::vector<const char*> pointers;
+  for (const std::string& s : values) pointers.push_back(s.c_str());
+  WriteAttribute(*this, name, type.get(), type.get(), space.get(), pointers.data());
+}
+
+namespace {
+struct OpenAttribute {
+  Handle attribute, type, space;
+  std::size_t count = 0;
+};
+
+OpenAttribute Open(const Location& where, const std::string& name) {
+  OpenAttribute a;
+  const std::string what = where.Path() + "@" + name;
+  if (!where.HasAttribute(name)) throw UpsimError("HDF5: missing attribute " + what);
+  a.attribute = Check(H5Aopen(where.id(), name.c_str(), H5P_DEFAULT), CloseAttribute, "opening " + what);
+  a.type = Check(H5Aget_type(a.attribute.get()), CloseType, "H5Aget_type " + what);
+  a.space = Check(H5Aget_space(a.attribute.get()), CloseSpace, "H5Aget_space " + what);
+  const hssize_t n = H5Sget_simple_extent_npoints(a.space.get());
+  if (n < 0) Throw("H5Sget_simple_extent_npoints " + what);
+  a.count = static_cast<std::size_t>(n);
+  return a;
+}
+
+template <typename T>
+std::vector<T> ReadNumbers(const Location& where, const std::string& name, bool integers_only) {
+  OpenAttribute a = Open(where, name);
+  const H5T_class_t cls = H5Tget_class(a.type.get());
+  const std::string what = where.Path() + "@" + name;
+  if (cls != H5T_INTEGER && (integers_only || cls != H5T_FLOAT))
+    throw UpsimError("HDF5: attribute " + what + " is not " + (integers_only ? "an integer" : "a number"));
+  std::vector<T> values(a.count);
+  if (a.count > 0) CheckStatus(H5Aread(a.attribute.get(), TypeOf<T>::Memory(), values.data()), "reading " + what);
+  return values;
+}
+
+template <typename T>
+T ReadScalar(const Location& where, const std::string& name, bool integers_only) {
+  std::vector<T> values = ReadNumbers<T>(where, name, integers_only);
+  if (values.size() != 1)
+    throw UpsimError("HDF5: attribute " + where.Path() + "@" + name + " holds " + std::to_string(values.size()) +
+                     " values, expected 1");
+  return values.front();
+}
+}  // namespace
+
+double Location::GetDouble(const std::string& name) const { return ReadScalar<double>(*this, name, false); }
+std::int64_t Location::GetInt64(const std::string& name) const {
+  return ReadScalar<std::int64_t>(*this, name, true);
+}
+std::uint64_t Location::GetUint64(const std::string& name) const {
+  return ReadScalar<std::uint64_t>(*this, name, true);
+}
+std::vector<double> Location::GetDoubles(const std::string& name) const {
+  return ReadNumbers<double>(*this, name, false);
+}
+
+std::vector<std::string> Location::GetStrings(const std::string& name) const {
+  OpenAttribute a = Open(*this, name);
+  hid_t attribute = a.attribute.get();
+  return ReadStrings(
+      a.type.get(), a.space.get(), a.count, [&](hid_t mem, void* buffer) { return H5Aread(attribute, mem, buffer); },
+      "attribute " + Path() + "@" + name);
+}
+
+std::string Location::GetString(const std::string& name) const {
+  std::vector<std::string> values = GetStrings(name);
+  if (values.size() != 1) throw UpsimError("HDF5: attribute " + Path() + "@" + name + " is not one string");
+  return values.front();
+}
+
+// ---------------------------------------------------------------------------------------------- Dataset
+
+std::vector<std::size_t> Dataset::Shape() const {
+  Handle space = Check(H5Dget_space(id()), CloseSpace, "H5Dget_space " + Path());
+  std::vector<hsize_t> dims = SpaceDims(space.get());
+  return std::vector<std::size_t>(dims.begin(), dims.end());
+}
+
+// ---------------------------------------------------------------------------------------------- Group
+
+bool Group::Has(const std::string& name) const {
+  CheckName(name, "link");
+  const htri_t exists = H5Lexists(id(), name.c_str(), H5P_DEFAULT);
+  if (exists < 0) Throw("H5Lexists " + Path() + "/" + name);
+  return exists > 0;
+}
+
+namespace {
+H5O_type_t TypeOfChild(const Group& group, const std::string& name) {
+  H5O_info_t info;
+  CheckStatus(H5Oget_info_by_name2(group.id(), name.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT),
+              "H5Oget_info_by_name " + group.Path() + "/" + name);
+  return info.type;
+}
+
+herr_t CollectLink(hid_t, const char* name, const H5L_info_t*, void* data) {
+  static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+  return 0;
+}
+}  // namespace
+
+bool Group::HasGroup(const std::string& name) const { return Has(name) && TypeOfChild(*this, name) == H5O_TYPE_GROUP; }
+
+bool Group::HasDataset(const std::string& name) const {
+  return Has(name) && TypeOfChild(*this, name) == H5O_TYPE_DATASET;
+}
+
+std::vector<std::string> Group::Children() const {
+  std::vector<std::string> names;
+  hsize_t index = 0;
+  CheckStatus(H5Literate(id(), H5_INDEX_NAME, H5_ITER_INC, &index, CollectLink, &names), "listing " + Path());
+  return names;
+}
+
+void Group::Remove(const std::string& name) {
+  if (Has(name)) CheckStatus(H5Ldelete(id(), name.c_str(), H5P_DEFAULT), "deleting " + Path() + "/" + name);
+}
+
+Group Group::CreateGroup(const std::string& name) {
+  CheckName(name, "group");
+  Handle gcpl = UntimedPlist(H5P_GROUP_CREATE);
+  return Group(Check(H5Gcreate2(id(), name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), CloseGroup,
+                     "creating group " + Path() + "/" + name));
+}
+
+Group Group::OpenGroup(const std::string& name) const {
+  if (!HasGroup(name)) throw UpsimError("HDF5: missing group " + Path() + "/" + name);
+  return Group(Check(H5Gopen2(id(), name.c_str(), H5P_DEFAULT), CloseGroup, "opening group " + Path() + "/" + name));
+}
+
+Dataset Group::OpenDataset(const std::string& name) const {
+  if (!HasDataset(name)) throw UpsimError("HDF5: missing dataset " + Path() + "/" + name);
+  return Dataset(
+      Check(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), CloseDataset, "opening dataset " + Path() + "/" + name));
+}
+
+namespace {
+template <typename T>
+Dataset WriteArray(Group& group, const std::string& name, const std::vector<T>& data,
+                   const std::vector<std::size_t>& shape, const DatasetOptions& options) {
+  CheckName(name, "dataset");
+  std::string error;
+  if (!options.IsValid(&error)) throw UpsimError("HDF5: " + error);
+  const std::vector<hsize_t> dims(shape.begin(), shape.end());
+  if (Product(dims) != data.size())
+    throw UpsimError("HDF5: dataset " + group.Path() + "/" + name + " has " + std::to_string(data.size()) +
+                     " elements, its shape needs " + std::to_string(Product(dims)));
+  group.Remove(name);
+  Handle space = SimpleSpace(dims);
+  Handle dcpl = UntimedPlist(H5P_DATASET_CREATE);
+  if (!dims.empty() && Product(dims) > 0) {
+    const std::vector<hsize_t> chunk = ChunkDims(dims, sizeof(T), options.chunk_target_bytes);
+    CheckStatus(H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()), "H5Pset_chunk");
+    if (options.deflate_level > 0) {
+      if (options.shuffle) CheckStatus(H5Pset_shuffle(dcpl.get()), "H5Pset_shuffle");
+      CheckStatus(H5Pset_deflate(dcpl.get(), static_cast<unsigned>(options.deflate_level)), "H5Pset_deflate");
+    }
+  }
+  const std::string what = group.Path() + "/" + name;
+  Handle dataset = Check(H5Dcreate2(group.id(), name.c_str(), TypeOf<T>::File(), space.get(), H5P_DEFAULT,
+                                    dcpl.get(), H5P_DEFAULT),
+                         CloseDataset, "creating dataset " + what);
+  if (!data.empty())
+    CheckStatus(H5Dwrite(dataset.get(), TypeOf<T>::Memory(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
+                "writing dataset " + what);
+  return Dataset(std::move(dataset));
+}
+
+template <typename T>
+Array<T> ReadArray(const Group& group, const std::string& name) {
+  Dataset dataset = group.OpenDataset(name);
+  const std::string what = group.Path() + "/" + name;
+  Handle type = Check(H5Dget_type(dataset.id()), CloseType, "H5Dget_type " + what);
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if (cls != H5T_INTEGER && cls != H5T_FLOAT) throw UpsimError("HDF5: dataset " + what + " is not numeric");
+  Array<T> array;
+  array.shape = dataset.Shape();
+  std::size_t n = 1;
+  for (std::size_t d : array.shape) n *= d;
+  array.data.resize(n);
+  if (n > 0)
+    CheckStatus(H5Dread(dataset.id(), TypeOf<T>::Memory(), H5S_ALL, H5S_ALL, H5P_DEFAULT, array.data.data()),
+                "reading dataset " + what);
+  return array;
+}
+}  // namespace
+
+Dataset Group::Write(const std::string& name, const std::vector<double>& data, const std::vector<std::size_t>& shape,
+                     const DatasetOptions& options) {
+  return WriteArray(*this, name, data, shape, options);
+}
+Dataset Group::Write(const std::string& name, const std::vector<std::int32_t>& data,
+                     const std::vector<std::size_t>& shape, const DatasetOptions& options) {
+  return WriteArray(*this, name, data, shape, options);
+}
+Dataset Group::Write(const std::string& name, const std::vector<std::int64_t>& data,
+                     const std::vector<std::size_t>& shape, const DatasetOptions& options) {
+  return WriteArray(*this, name, data, shape, options);
+}
+Array<double> Group::ReadDoubles(const std::string& name) const { return ReadArray<double>(*this, name); }
+Array<std::int32_t> Group::ReadInt32(const std::string& name) const { return ReadArray<std::int32_t>(*this, name); }
+Array<std::int64_t> Group::ReadInt64(const std::string& name) const { return ReadArray<std::int64_t>(*this, name); }
+
+// ---------------------------------------------------------------------------------------------- tables
+
+namespace {
+std::size_t MemberSize(ColumnType type) {
+  switch (type) {
+    case ColumnType::kInt32: return sizeof(std::int32_t);
+    case ColumnType::kInt64: return sizeof(std::int64_t);
+    case ColumnType::kDouble: return sizeof(double);
+    case ColumnType::kString: return sizeof(char*);
+  }
+  return 0;
+}
+
+// A packed in-memory compound type for the columns, and the byte offset of each.
+struct RowLayout {
+  Handle type;
+  std::vector<Handle> member_types;  // kept alive for the compound
+  std::vector<std::size_t> offsets;
+  std::size_t row_bytes = 0;
+};
+
+RowLayout MakeLayout(const std::vector<TableColumn>& columns) {
+  RowLayout layout;
+  for (const TableColumn& c : columns) {
+    layout.offsets.push_back(layout.row_bytes);
+    layout.row_bytes += MemberSize(c.type);
+  }
+  layout.type = Check(H5Tcreate(H5T_COMPOUND, std::max<std::size_t>(1, layout.row_bytes)), CloseType, "H5Tcreate");
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    hid_t member = -1;
+    switch (columns[i].type) {
+      case ColumnType::kInt32: member = H5T_NATIVE_INT32; break;
+      case ColumnType::kInt64: member = H5T_NATIVE_INT64; break;
+      case ColumnType::kDouble: member = H5T_NATIVE_DOUBLE; break;
+      case ColumnType::kString:
+        layout.member_types.push_back(VlenStringType());
+        member = layout.member_types.back().get();
+        break;
+    }
+    CheckStatus(H5Tinsert(layout.type.get(), columns[i].name.c_str(), layout.offsets[i], member),
+                "H5Tinsert " + columns[i].name);
+  }
+  return layout;
+}
+
+std::vector<unsigned char> Pack(const Table& table, const RowLayout& layout) {
+  const std::size_t rows = table.rows();
+  std::vector<unsigned char> buffer(rows * layout.row_bytes);
+  for (std::size_t c = 0; c < table.columns.size(); ++c) {
+    const TableColumn& column = table.columns[c];
+    for (std::size_t r = 0; r < rows; ++r) {
+      unsigned char* at = buffer.data() + r * layout.row_bytes + layout.offsets[c];
+      switch (column.type) {
+        case ColumnType::kInt32: std::memcpy(at, &column.i32[r], sizeof(std::int32_t)); break;
+        case ColumnType::kInt64: std::memcpy(at, &column.i64[r], sizeof(std::int64_t)); break;
+        case ColumnType::kDouble: std::memcpy(at, &column.f64[r], sizeof(double)); break;
+        case ColumnType::kString: {
+          const char* pointer = column.str[r].c_str();
+          std::memcpy(at, &pointer, sizeof(char*));
+          break;
+        }
+      }
+    }
+  }
+  return buffer;
+}
+
+void CheckTable(const Table& table, const std::string& what) {
+  std::string error;
+  if (!table.IsValid(&error)) throw UpsimError("HDF5: table " + what + ": " + error);
+  if (table.columns.empty()) throw UpsimError("HDF5: table " + what + " has no columns");
+}
+}  // namespace
+
+Dataset Group::WriteTable(const std::string& name, const Table& table, const DatasetOptions& options) {
+  CheckName(name, "table");
+  const std::string what = Path() + "/" + name;
+  CheckTable(table, what);
+  std::string error;
+  if (!options.IsValid(&error)) throw UpsimError("HDF5: " + error);
+  Remove(name);
+  RowLayout layout = MakeLayout(table.columns);
+  const std::vector<hsize_t> dims = {table.rows()};
+  const std::vector<hsize_t> max_dims = {H5S_UNLIMITED};
+  Handle space = SimpleSpace(dims, &max_dims);
+  Handle dcpl = UntimedPlist(H5P_DATASET_CREATE);
+  const hsize_t chunk = std::clamp<hsize_t>(options.chunk_target_bytes / layout.row_bytes / 16, 1, 64);
+  CheckStatus(H5Pset_chunk(dcpl.get(), 1, &chunk), "H5Pset_chunk");
+  if (options.deflate_level > 0)
+    CheckStatus(H5Pset_deflate(dcpl.get(), static_cast<unsigned>(options.deflate_level)), "H5Pset_deflate");
+  Handle dataset = Check(
+      H5Dcreate2(id(), name.c_str(), layout.type.get(), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+      CloseDataset, "creating table " + what);
+  if (table.rows() > 0) {
+    std::vector<unsigned char> buffer = Pack(table, layout);
+    CheckStatus(H5Dwrite(dataset.get(), layout.type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()),
+                "writing table " + what);
+  }
+  return Dataset(std::move(dataset));
+}
+
+void Group::AppendTable(const std::string& name, const Table& rows) {
+  const std::string what = Path() + "/" + name;
+  CheckTable(rows, what);
+  Dataset dataset = OpenDataset(name);
+  Handle file_type = Check(H5Dget_type(dataset.id()), CloseType, "H5Dget_type " + what);
+  if (H5Tget_class(file_type.get()) != H5T_COMPOUND) throw UpsimError("HDF5: " + what + " is not a table");
+  const int members = H5Tget_nmembers(file_type.get());
+  if (members != static_cast<int>(rows.columns.size()))
+    throw UpsimError("HDF5: appending " + std::to_string(rows.columns.size()) + " columns to table " + what +
+                     " of " + std::to_string(members));
+  for (const TableColumn& c : rows.columns)
+    if (H5Tget_member_index(file_type.get(), c.name.c_str()) < 0) {
+      H5Eclear2(H5E_DEFAULT);
+      throw UpsimError("HDF5: table " + what + " has no column '" + c.name + "'");
+    }
+  if (rows.rows() == 0) return;
+  const std::vector<std::size_t> shape = dataset.Shape();
+  if (shape.size() != 1) throw UpsimError("HDF5: table " + what + " is not one-dimensional");
+  const hsize_t old_rows = shape[0];
+  const hsize_t new_rows = old_rows + rows.rows();
+  CheckStatus(H5Dset_extent(dataset.id(), &new_rows), "extending table " + what);
+  Handle space = Check(H5Dget_space(dataset.id()), CloseSpace, "H5Dget_space " + what);
+  const hsize_t start = old_rows, count = rows.rows();
+  CheckStatus(H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, &start, nullptr, &count, nullptr),
+              "H5Sselect_hyperslab");
+  Handle mem_space = SimpleSpace({count});
+  RowLayout layout = MakeLayout(rows.columns);
+  std::vector<unsigned char> buffer = Pack(rows, layout);
+  CheckStatus(H5Dwrite(dataset.id(), layout.type.get(), mem_space.get(), space.get(), H5P_DEFAULT, buffer.data()),
+              "appending to table " + what);
+}
+
+Table Group::ReadTable(const std::string& name) const {
+  const std::string what = Path() + "/" + name;
+  Dataset dataset = OpenDataset(name);
+  Handle file_type = Check(H5Dget_type(dataset.id()), CloseType, "H5Dget_type " + what);
+  if (H5Tget_class(file_type.get()) != H5T_COMPOUND) throw UpsimError("HDF5: " + what + " is not a table");
+  const std::vector<std::size_t> shape = dataset.Shape();
+  if (shape.size() != 1) throw UpsimError("HDF5: table " + what + " is not one-dimensional");
+  const std::size_t rows = shape[0];
+  Table table;
+  const int members = H5Tget_nmembers(file_type.get());
+  for (int m = 0; m < members; ++m) {
+    Handle member = Check(H5Tget_member_type(file_type.get(), static_cast<unsigned>(m)), CloseType,
+                          "H5Tget_member_type");
+    char* member_name = H5Tget_member_name(file_type.get(), static_cast<unsigned>(m));
+    TableColumn column;
+    column.name = member_name ? member_name : "";
+    H5free_memory(member_name);
+    switch (H5Tget_class(member.get())) {
+      case H5T_INTEGER:
+        column.type = H5Tget_size(member.get()) <= 4 ? ColumnType::kInt32 : ColumnType::kInt64;
+        break;
+      case H5T_FLOAT: column.type = ColumnType::kDouble; break;
+      case H5T_STRING:
+        if (H5Tis_variable_str(member.get()) <= 0) continue;  // fixed-length members are not read
+        column.type = ColumnType::kString;
+        break;
+      default: continue;  // members of other types are not read
+    }
+    table.columns.push_back(std::move(column));
+  }
+  if (table.columns.empty()) return table;
+  RowLayout layout = MakeLayout(table.columns);
+  std::vector<unsigned char> buffer(rows * layout.row_bytes);
+  if (rows > 0)
+    CheckStatus(H5Dread(dataset.id(), layout.type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()),
+                "reading table " + what);
+  for (std::size_t c = 0; c < table.columns.size(); ++c) {
+    TableColumn& column = table.columns[c];
+    for (std::size_t r = 0; r < rows; ++r) {
+      const unsigned char* at = buffer.data() + r * layout.row_bytes + layout.offsets[c];
+      switch (column.type) {
+        case ColumnType::kInt32: column.i32.push_back(0); std::memcpy(&column.i32.back(), at, 4); break;
+        case ColumnType::kInt64: column.i64.push_back(0); std::memcpy(&column.i64.back(), at, 8); break;
+        case ColumnType::kDouble: column.f64.push_back(0); std::memcpy(&column.f64.back(), at, 8); break;
+        case ColumnType::kString: {
+          char* pointer = nullptr;
+          std::memcpy(&pointer, at, sizeof(char*));
+          column.str.emplace_back(pointer ? pointer : "");
+          break;
+        }
+      }
+    }
+  }
+  if (rows > 0) {
+    Handle space = Check(H5Dget_space(dataset.id()), CloseSpace, "H5Dget_space");
+    H5Dvlen_reclaim(layout.type.get(), space.get(), H5P_DEFAULT, buffer.data());
+  }
+  return table;
+}
+
+// ---------------------------------------------------------------------------------------------- File
+
+namespace {
+Handle FileAccess() {
+  Handle fapl = Check(H5Pcreate(H5P_FILE_ACCESS), ClosePlist, "H5Pcreate");
+  // Closing the file fails while objects are open instead of silently deferring
+  // the close (and its errors) to the last object.
+  CheckStatus(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_SEMI), "H5Pset_fclose_degree");
+  CheckStatus(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_EARLIEST, H5F_LIBVER_LATEST), "H5Pset_libver_bounds");
+  return fapl;
+}
+}  // namespace
+
+File File::Create(const std::string& path) {
+  SilenceLibraryErrors();
+  Handle fcpl = Check(H5Pcreate(H5P_FILE_CREATE), ClosePlist, "H5Pcreate");
+  if (H5Pset_obj_track_times(fcpl.get(), false) < 0) H5Eclear2(H5E_DEFAULT);
+  Handle fapl = FileAccess();
+  return File(Check(H5Fcreate(path.c_str(), H5F_ACC_EXCL, fcpl.get(), fapl.get()), CloseFile,
+                    "cannot create " + path),
+              path);
+}
+
+File File::Open(const std::string& path, Mode mode) {
+  SilenceLibraryErrors();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw UpsimError(path + ": no such file");
+  if (!std::filesystem::is_regular_file(path, ec)) throw UpsimError(path + ": not a regular file");
+  Handle fapl = FileAccess();
+  const hid_t id =
+      H5Fopen(path.c_str(), mode == Mode::kReadWrite ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl.get());
+  if (id < 0) {
+    const std::string library = LibraryMessage();
+    throw UpsimError(path + ": not a readable HDF5 file (truncated or corrupt?)" +
+                     (library.empty() ? std::string() : ": " + library));
+  }
+  return File(Handle(id, CloseFile), path);
+}
+
+bool File::IsHdf5(const std::string& path) {
+  SilenceLibraryErrors();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return false;
+  const htri_t is = H5Fis_hdf5(path.c_str());
+  H5Eclear2(H5E_DEFAULT);
+  return is > 0;
+}
+
+File::~File() { handle_.Reset(); }
+
+Group File::Root() const {
+  if (!handle_.valid()) throw UpsimError("HDF5: " + path_ + " is closed");
+  return Group(Check(H5Gopen2(handle_.get(), "/", H5P_DEFAULT), CloseGroup, "opening / of " + path_));
+}
+
+void File::Flush() {
+  if (!handle_.valid()) throw UpsimError("HDF5: " + path_ + " is closed");
+  CheckStatus(H5Fflush(handle_.get(), H5F_SCOPE_GLOBAL), "flushing " + path_);
+}
+
+void File::Close() {
+  if (!handle_.valid()) return;
+  if (!handle_.Reset()) throw UpsimError("HDF5: closing " + path_ + " failed (disk full, or objects still open?)");
+}
+
+}  // namespace upsim::engine::hdf5

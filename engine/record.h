@@ -1,0 +1,231 @@
+// Record: the HDF5 file of one experiment (`upsim run SCENE -o OUT.h5`), its
+// layout, its writer and its reader. engine/README.md documents every path,
+// shape, dtype and attribute, and the interruption design; this header is the
+// C++ side of the same contract.
+//
+// The concept: the trial loop computes one sweep point at a time and hands the
+// writer a PointResult (plain structs, flat row-major arrays with documented
+// shapes); the writer validates it, adds its /points/<k> group and its /summary
+// rows, and commits the file atomically before returning. Memory stays bounded:
+// nothing of a point is kept once it is written.
+//
+// Layout (paths kept stable; see engine/README.md for dtypes and attributes):
+//   /                      attrs upsim_version, git_commit, created_utc, seed, scene_yaml,
+//                          scene_path, overrides, total_points, error_thresholds_m, format_version
+//   /geometry              attrs room_size_m[3], located; datasets transmitter_position_m [X, 3],
+//                          receiver_position_m [R, 3]
+//   /points/<k>            attrs index, complete (written last), speed_of_sound_m_s, trials,
+//                          receivers, transmitters, targets, swept_keys, estimators, and one
+//                          attribute per swept key ("noise.snr_db" = 10.0)
+//   /points/<k>/truth/     tof_s [N, R, X], position_m [N, G, 3], distance_m [N, R, X]
+//   /points/<k>/estimates/<estimator>/
+//                          tof_s [N, R, X], status [N, R, X] int32 (attr codes),
+//                          position_m [N, G, 3], position_status [N, G] int32 (attr codes),
+//                          distance_m [N, R, X]
+//   /points/<k>/links/     sigma, two_e_over_n0, crlb_carrier_s, crlb_envelope_s,
+//                          crlb_carrier_m, crlb_envelope_m, each [L, R, X] (L = 1 or N)
+//   /points/<k>/geometry   optional, as /geometry, when the point's geometry differs
+//   /summary               compound table, one row per (point, estimator)
+// with N trials, R receivers, X transmitters, G targets (located objects).
+//
+// Units: seconds (_s), metres (_m), metres per second (_m_s); sigma is in the
+// units of the received samples; two_e_over_n0 is linear (not dB).
+//
+// Interruption safety (details in engine/README.md): the writer never modifies
+// OUT.h5 in place. Each commit copies OUT.h5 to OUT.h5.tmp, writes the point
+// there, closes and fsyncs it, and rename()s it over OUT.h5 (then fsyncs the
+// directory). A kill -9 or a full disk at any moment therefore leaves OUT.h5 as
+// it was after the last completed point (plus, possibly, a stale OUT.h5.tmp
+// that the next writer removes). Cost: each commit copies the whole file, so a
+// run writes about P^2 / 2 point-sizes in total for P points: negligible for
+// files of tens of MB (a copy runs at page-cache speed, ~1 GB/s).
+//
+// Threading: one writer per file, used from one thread (serial HDF5).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "engine/hdf5.h"
+#include "engine/statistics.h"
+
+namespace upsim::engine {
+
+// The record format version written to the root attribute format_version.
+inline constexpr std::int64_t kRecordFormatVersion = 1;
+
+// Default names of TOF status codes (attribute `codes` of .../status). The trial
+// loop should pass the names of the estimators' actual codes.
+inline constexpr const char* kDefaultTofStatusCodes = "0=ok,1=no_peak,2=ambiguous,3=out_of_range,4=invalid_input";
+// Default names of position status codes (attribute `codes` of .../position_status).
+inline constexpr const char* kDefaultPositionStatusCodes = "0=ok,1=failed";
+
+// The default error thresholds: lambda / 2 and 0.5 mm (as Saad reports).
+std::vector<double> DefaultErrorThresholds(double wavelength_m);
+
+// Where things are: /geometry (and optionally /points/<k>/geometry). The
+// positions of what is located are nominal here (the first place visited);
+// the true position of every trial is in truth/position_m.
+struct RecordGeometry {
+  std::vector<double> room_size_m;             // [3], or empty in free field
+  std::vector<double> transmitter_position_m;  // [X, 3] row-major
+  std::vector<double> receiver_position_m;     // [R, 3] row-major
+  // What truth/position_m locates: "receivers" (passive architecture),
+  // "transmitters" (active), or "none" (ranging only). The other side are the anchors.
+  std::string located = "receivers";
+
+  bool IsValid(std::string* error) const;
+};
+
+// What is written once, at the root of the file.
+struct RecordHeader {
+  std::string upsim_version;  // empty: this build's version
+  std::string git_commit;     // empty: this build's commit
+  std::string created_utc;    // empty: now, ISO 8601 "2026-12-13T08:00:00Z"
+  std::uint64_t seed = 0;
+  std::string scene_yaml;  // the scene text, verbatim
+  std::string scene_path;
+  // Whatever else determines the results besides scene and seed (e.g.
+  // "--trials 100"): checked on resume like scene_yaml and seed.
+  std::string overrides;
+  int total_points = 0;                     // points the sweep plans (>= 1)
+  std::vector<double> error_thresholds_m;   // for the summary's fraction_beyond columns (may be empty)
+  std::optional<RecordGeometry> geometry;   // written to /geometry when present
+
+  bool IsValid(std::string* error) const;
+};
+
+// Per receiver-transmitter link figures of a point, each flat row-major
+// [trials, receivers, transmitters] where trials is 1 when the link figures do
+// not change across trials, or the point's trials. An empty vector is not written.
+struct LinkTable {
+  int trials = 1;
+  std::vector<double> sigma;            // noise standard deviation, units of the received samples
+  std::vector<double> two_e_over_n0;    // 2E/N0, linear
+  std::vector<double> crlb_carrier_s;   // Cramer-Rao bound on the std of the TOF, carrier (phase) bound
+  std::vector<double> crlb_envelope_s;  // Cramer-Rao bound on the std of the TOF, envelope bound
+};
+
+// One estimator's results at one point.
+struct EstimatorResult {
+  std::string name;                // group name: non-empty, no '/', not "." or ".."
+  std::vector<double> tof_s;       // [trials, receivers, transmitters]; NaN where failed
+  std::vector<std::int32_t> status;  // [trials, receivers, transmitters]; 0 = ok
+  std::string status_codes = kDefaultTofStatusCodes;
+  std::vector<double> position_m;  // [trials, targets, 3], or empty when not positioning
+  std::vector<std::int32_t> position_status;  // [trials, targets], or empty (then all ok)
+  std::string position_status_codes = kDefaultPositionStatusCodes;
+  std::vector<double> distance_m;  // [trials, receivers, transmitters], or empty when not ranging
+};
+
+// Everything the trial loop hands the writer for one sweep point. All arrays
+// are flat and row-major (trial index slowest).
+struct PointResult {
+  int index = 0;  // the sweep point k, 0 <= k < header.total_points
+  // The swept keys and their values at this point, as the scene writes them
+  // ({"noise.snr_db", "10"}). A value that parses entirely as a finite number is
+  // stored as a double attribute, any other as a string attribute.
+  std::vector<std::pair<std::string, std::string>> swept;
+  double speed_of_sound_m_s = 343.0;  // converts TOF errors to range errors
+  int trials = 0;
+  int receivers = 0;
+  int transmitters = 0;
+  int targets = 0;  // located objects (0 when ranging only)
+  std::vector<double> truth_tof_s;       // [trials, receivers, transmitters]
+  std::vector<double> truth_position_m;  // [trials, targets, 3] (empty when targets == 0)
+  std::vector<double> truth_distance_m;  // [trials, receivers, transmitters], or empty
+  std::vector<EstimatorResult> estimators;
+  LinkTable links;
+  std::optional<RecordGeometry> geometry;  // only when it differs from the header's
+
+  // Shapes consistent, names valid and unique, counts >= 0 (trials >= 1).
+  bool IsValid(std::string* error) const;
+};
+
+// One row of /summary: the statistics of one estimator at one point.
+//
+// Range errors: per trial and link, (estimated - true) distance_m when both the
+// estimator and the truth have distance_m, else (estimated - true) tof_s times
+// speed_of_sound_m_s; failed where status != 0 or the estimate is not finite.
+// Position errors: estimated - true position_m per trial and target (3-D
+// statistics, see statistics.h); failed where position_status != 0 or not finite.
+struct SummaryRow {
+  int point = 0;
+  std::string estimator;
+  ErrorStatistics range;
+  ErrorStatistics position;  // n == 0 when the estimator does not position
+};
+
+// The summary rows of one point, one per estimator in order.
+std::vector<SummaryRow> SummarizePoint(const PointResult& point, const std::vector<double>& thresholds_m);
+
+struct RecordWriterOptions {
+  bool force = false;  // Create: replace an existing file instead of refusing
+  // fsync the file and its directory at every commit. Only tests turn it off.
+  bool sync = true;
+  hdf5::DatasetOptions dataset;  // chunking and compression of every dataset
+
+  bool IsValid(std::string* error) const;
+};
+
+// Writes a record, one committed point at a time. Holds no open HDF5 handle
+// between calls: the file on disk is always a complete, closed HDF5 file.
+class RecordWriter {
+ public:
+  // Creates path with the header and no points (committed atomically).
+  // UpsimError when path exists and !options.force, when the header or options
+  // are invalid, or on an I/O failure.
+  static RecordWriter Create(const std::string& path, const RecordHeader& header,
+                             const RecordWriterOptions& options = {});
+  // Opens an existing record to add its missing points. The file's scene_yaml,
+  // seed, overrides and total_points must equal expected's (UpsimError naming
+  // the first difference otherwise); the file's header is kept as it is.
+  static RecordWriter OpenForResume(const std::string& path, const RecordHeader& expected,
+                                    const RecordWriterOptions& options = {});
+
+  const std::string& path() const { return path_; }
+  const RecordHeader& header() const { return header_; }
+  // Indices of the complete points, ascending.
+  std::vector<int> CompletedPoints() const { return completed_; }
+  bool IsComplete(int index) const;
+
+  // Validates the point (UpsimError when invalid, out of range or already
+  // complete), writes /points/<k> and its /summary rows, and commits. On an I/O
+  // failure (e.g. a full disk) throws UpsimError and leaves the file as it was.
+  void WritePoint(const PointResult& point);
+
+ private:
+  RecordWriter() = default;
+  std::string path_;
+  RecordHeader header_;
+  RecordWriterOptions options_;
+  std::vector<int> completed_;
+};
+
+// Reads a record (for `upsim inspect`, resume and tests). Every failure (a
+// missing, truncated or foreign file, a missing path) is an UpsimError with a
+// message naming the file and what is wrong.
+class RecordReader {
+ public:
+  static RecordReader Open(const std::string& path);
+
+  const std::string& path() const { return path_; }
+  const RecordHeader& header() const { return header_; }
+  // Indices of the points whose `complete` attribute is set, ascending.
+  std::vector<int> CompletedPoints() const;
+  // One complete point, every array as written.
+  PointResult ReadPoint(int index) const;
+  // The /summary table as stored.
+  std::vector<SummaryRow> ReadSummary() const;
+
+ private:
+  explicit RecordReader(hdf5::File file) : file_(std::move(file)) {}
+  hdf5::File file_;
+  std::string path_;
+  RecordHeader header_;
+};
+
+}  // namespace upsim::engine
