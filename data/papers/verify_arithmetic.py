@@ -203,3 +203,31 @@ for lab, beta in (("carrier", fr), ("envelope", fe)):
     st = 1/(2*np.pi*beta*np.sqrt(E_over))
     print(f"  TDM CRLB at SNR 0 dB per sample (2E/N0 = {E_over:.0f}), {lab} beta {beta:.0f} Hz: sigma_tau {st*1e9:.1f} ns ="
           f" {st*345.1*1e3:.4f} mm -> position RMSE ~ {st*345.1*np.sqrt(np.trace(C))*1e3:.3f} mm (paper 1.45)")
+
+# ----------------------------------------------------------------------------- earliest-peak rule: raw vs envelope
+hdr("Earliest-peak (0.7 ratio) on the raw correlation: height of the neighbouring carrier lobes")
+
+
+def raw_lobes(sig, fs_hz):
+    n2 = 1 << int(np.ceil(np.log2(2 * len(sig))))
+    r = np.fft.irfft(np.abs(np.fft.rfft(sig, n2)) ** 2, n2)
+    r = np.concatenate([r[-len(sig):], r[:len(sig)]]) / r[0]
+    mid = len(sig)
+    # local maxima of the raw correlation before the main peak, in order of distance
+    loc = [k for k in range(mid - 1, 1, -1) if r[k] > r[k - 1] and r[k] >= r[k + 1]]
+    return [(mid - k, r[k]) for k in loc[:3]]
+
+
+t = np.arange(int(5e-3 * 1e6)) / 1e6
+chirp = np.cos(2 * np.pi * (35e3 * t + 0.5 * (10e3 / 5e-3) * t ** 2))
+print("  Khyam 35-45 kHz / 5 ms chirp at 1 MHz, lobes before the main peak (lag samples, height):",
+      [(l, round(h, 3)) for l, h in raw_lobes(chirp, 1e6)])
+fs_s = 117.5e3
+slots = 36e3 - 460.0 * np.arange(15, -1, -1)   # option (b): 29.1 ... 36.0 kHz
+perm = np.random.default_rng(1).permutation(16)
+n_tot = int(round(16 * 2.2e-3 * fs_s))
+tt = np.arange(n_tot) / fs_s
+hop = np.minimum((tt / 2.2e-3).astype(int), 15)
+fhss = np.sin(2 * np.pi * np.cumsum(slots[perm][hop]) / fs_s)  # continuous-phase hops
+print("  Saad FHSS (16 x 2.2 ms, 29.1-36 kHz, continuous phase) at 117.5 kHz, lobes before the main peak:",
+      [(l, round(h, 4)) for l, h in raw_lobes(fhss, fs_s)])
