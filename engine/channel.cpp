@@ -8,21 +8,14 @@
 
 namespace upsim::engine {
 
-double NoiseSigmaForSnr(const Signal& clean, double snr_db, SnrReference reference, int begin, int end) {
+double NoiseSigmaForSnr(const Signal& clean, double snr_db, int begin, int end) {
   const int n = static_cast<int>(clean.samples.size());
-  if (n == 0) return 0.0;
-  double power = 0.0;
-  if (reference == SnrReference::kRecord) {
-    power = clean.Energy() / n;
-  } else {
-    if (end < 0 || end > n) end = n;
-    begin = std::clamp(begin, 0, n);
-    if (end <= begin) return 0.0;
-    double e = 0.0;
-    for (int i = begin; i < end; ++i) e += clean.samples[i] * clean.samples[i];
-    power = e / (end - begin);
-  }
-  return std::sqrt(power / DbToPower(snr_db));
+  if (end < 0 || end > n) end = n;
+  begin = std::clamp(begin, 0, n);
+  if (end <= begin) return 0.0;
+  double e = 0.0;
+  for (int i = begin; i < end; ++i) e += clean.samples[i] * clean.samples[i];
+  return std::sqrt(e / (end - begin) / DbToPower(snr_db));
 }
 
 void AddWhiteNoise(double sigma, RngStream* stream, Signal* record) {

@@ -31,12 +31,10 @@
 
 namespace upsim::engine {
 
-enum class SnrReference { kRecord, kEmission };
-
-// sigma for a target SNR (dB) given the noise-free record. For kEmission,
-// window_begin/window_end are the sample range [begin, end) of the direct arrivals.
-double NoiseSigmaForSnr(const Signal& clean_record, double snr_db, SnrReference reference,
-                        int window_begin = 0, int window_end = -1);
+// sigma for a target SNR (dB): the mean power of the noise-free record over the samples
+// [window_begin, window_end) over sigma^2. The whole record (the default window) is the `record`
+// reference (EN(y) / (N sigma^2) = 10^(snr/10)); the direct arrivals' samples are `emission`.
+double NoiseSigmaForSnr(const Signal& clean_record, double snr_db, int window_begin = 0, int window_end = -1);
 
 // Adds N(0, sigma^2) to every sample, drawing from `stream` in sample order.
 void AddWhiteNoise(double sigma, RngStream* stream, Signal* record);

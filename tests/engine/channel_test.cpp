@@ -11,11 +11,11 @@ using namespace upsim::engine;
 TEST_CASE("Record SNR gives Laureti's energy ratio") {
   Signal clean{1e6, 0.0, std::vector<double>(10000)};
   for (int i = 0; i < 10000; ++i) clean.samples[i] = (i < 2000) ? std::sin(0.25 * i) : 0.0;
-  const double sigma = NoiseSigmaForSnr(clean, 10.0, SnrReference::kRecord);
+  const double sigma = NoiseSigmaForSnr(clean, 10.0);
   // EN(y) / (N sigma^2) = 10 exactly.
   CHECK(clean.Energy() / (10000 * sigma * sigma) == Approx(10.0).epsilon(1e-12));
   // Emission reference uses the window's mean power: 5 times higher here (2000 of 10000).
-  const double sigma_e = NoiseSigmaForSnr(clean, 10.0, SnrReference::kEmission, 0, 2000);
+  const double sigma_e = NoiseSigmaForSnr(clean, 10.0, 0, 2000);
   CHECK(sigma_e * sigma_e == Approx(5.0 * sigma * sigma).epsilon(1e-12));
 }
 

@@ -1,0 +1,151 @@
+#include "engine/commands.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+
+#include "acoustics/propagation.h"
+#include "engine/experiment.h"
+#include "engine/inspect.h"
+#include "engine/keys.h"
+#include "engine/prepare.h"
+#include "waveforms/report.h"
+
+namespace upsim::engine {
+namespace {
+
+// Reads and plans a scene for the inspection commands; prints errors and returns false.
+bool Prepare(const std::string& path, PreparedScene* prepared, std::ostream& err) {
+  Diagnostics diags;
+  if (PrepareScene(path, DefaultDataDir(), prepared, &diags)) return true;
+  err << diags.Format();
+  return false;
+}
+
+void PrintSamples(const std::vector<double>& samples, std::ostream& out) {
+  char buf[32];
+  for (double v : samples) {
+    std::snprintf(buf, sizeof buf, "%.9e\n", v);
+    out << buf;
+  }
+}
+
+}  // namespace
+
+std::string DefaultDataDir() {
+  if (const char* env = std::getenv("UPSIM_DATA_DIR"); env && *env) return env;
+  return std::string(UPSIM_SOURCE_DIR) + "/data";
+}
+
+int CmdValidate(const std::string& scene_path, std::ostream& out, std::ostream& err) {
+  PreparedScene prepared;
+  if (!Prepare(scene_path, &prepared, err)) return 2;
+  const Scene& s = prepared.points[0].scene;
+  out << scene_path << ": ok (" << prepared.points.size() << " point" << (prepared.points.size() == 1 ? "" : "s")
+      << ", " << s.transmitters.size() << " transmitters, " << s.receivers.size() << " receivers, "
+      << s.estimators.size() << " estimators)\n";
+  return 0;
+}
+
+int CmdRir(const RirOptions& o, std::ostream& out, std::ostream& err) {
+  try {
+    PreparedScene prepared;
+    if (!Prepare(o.scene_path, &prepared, err)) return 2;
+    const PreparedPoint& p = prepared.points[0];
+    const int tx = p.scene.TransmitterIndex(o.tx_id), rx = p.scene.ReceiverIndex(o.rx_id);
+    if (tx < 0 || rx < 0) {
+      err << o.scene_path << ": " << (tx < 0 ? "no transmitter with id " + o.tx_id : "no receiver with id " + o.rx_id)
+          << "\n";
+      return 2;
+    }
+    acoustics::PropagationOptions opts = p.plan.propagation;
+    if (o.samples > 0) opts.n_samples = o.samples;
+    std::vector<acoustics::Emitter> emitters(1);
+    emitters[0].position_m = p.scene.transmitters[tx].position_m;
+    emitters[0].emission = p.plan.transmitters[tx].emission;
+    std::vector<acoustics::Sensor> sensors(1);
+    sensors[0].position_m = p.scene.receivers[rx].position_m;
+    acoustics::Propagator prop(opts, emitters, sensors);
+    PrintSamples(prop.RoomResponse(0, 0).samples, out);
+    return 0;
+  } catch (const std::exception& e) {
+    err << "upsim rir: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+int CmdWaveform(const WaveformCmdOptions& o, std::ostream& out, std::ostream& err) {
+  try {
+    PreparedScene prepared;
+    if (!Prepare(o.scene_path, &prepared, err)) return 2;
+    const PointPlan& plan = prepared.points[0].plan;
+    if (!o.tx_id.empty()) {
+      for (const auto& t : plan.transmitters)
+        if (t.id == o.tx_id) {
+          PrintSamples(t.emission.samples, out);
+          return 0;
+        }
+      err << o.scene_path << ": no transmitter with id " << o.tx_id << "\n";
+      return 2;
+    }
+    if (!o.report) {
+      err << "upsim waveform: give --tx ID or --report\n";
+      return 2;
+    }
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%-8s %-16s %9s %9s %9s %9s %8s %9s  %s\n", "tx", "waveform", "start_ms",
+                  "dur_ms", "f_lo_kHz", "f_hi_kHz", "TBP", "PSLR_dB", "worst xcorr dB (linear / periodic) vs");
+    out << buf;
+    for (size_t i = 0; i < plan.transmitters.size(); ++i) {
+      const auto& t = plan.transmitters[i];
+      const auto r = waveforms::Analyze(t.emission);
+      std::snprintf(buf, sizeof buf, "%-8s %-16s %9.3f %9.3f %9.3f %9.3f %8.1f %9.1f ", t.id.c_str(),
+                    waveforms::TypeName(t.spec).c_str(), t.emission.start_s * 1e3, r.duration_s * 1e3,
+                    r.band_low_hz / 1e3, r.band_high_hz / 1e3, r.time_bandwidth, r.autocorr_pslr_db);
+      out << buf;
+      for (size_t j = 0; j < plan.transmitters.size(); ++j) {
+        if (j == i) continue;
+        const auto& u = plan.transmitters[j];
+        const double lin = waveforms::WorstCrossCorrelationDb(t.emission, u.emission, false);
+        std::string per = "-";
+        if (t.emission.samples.size() == u.emission.samples.size()) {
+          char p[32];
+          std::snprintf(p, sizeof p, "%.1f", waveforms::WorstCrossCorrelationDb(t.emission, u.emission, true));
+          per = p;
+        }
+        std::snprintf(buf, sizeof buf, " %s: %.1f / %s", u.id.c_str(), lin, per.c_str());
+        out << buf;
+      }
+      out << "\n";
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    err << "upsim waveform: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+int CmdRun(const RunCmdOptions& o, std::ostream& out, std::ostream& err) {
+  RunOptions r;
+  r.scene_path = o.scene_path;
+  r.output_path = o.output_path;
+  r.data_dir = DefaultDataDir();
+  r.trials = o.trials;
+  r.seed = o.seed;
+  r.threads = o.threads;
+  r.resume = o.resume;
+  r.force = o.force;
+  r.quiet = o.quiet;
+  return RunExperiment(r, out, err);
+}
+
+int CmdInspect(const std::string& record_path, bool json, std::ostream& out, std::ostream& err) {
+  return InspectRecord(record_path, json, out, err);
+}
+
+int CmdKeys(std::ostream& out) {
+  out << SceneReferenceMarkdown();
+  return 0;
+}
+
+}  // namespace upsim::engine

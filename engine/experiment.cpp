@@ -1,0 +1,541 @@
+#include "engine/experiment.h"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "acoustics/render.h"
+#include "engine/channel.h"
+#include "engine/core/errors.h"
+#include "engine/core/rng.h"
+#include "engine/plan.h"
+#include "engine/prepare.h"
+#include "engine/record.h"
+#include "engine/scene.h"
+#include "engine/sweep.h"
+#include "positioning/crlb.h"
+#include "positioning/multilateration.h"
+#include "positioning/trilateration.h"
+
+namespace upsim::engine {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Positions of every transmitter and receiver in one trial.
+struct Geometry {
+  std::vector<Vec3> tx, rx;
+  bool operator<(const Geometry& o) const {
+    auto key = [](const Geometry& g) {
+      std::vector<double> k;
+      for (const auto* v : {&g.tx, &g.rx})
+        for (const Vec3& p : *v) k.insert(k.end(), {p.x(), p.y(), p.z()});
+      return k;
+    };
+    return key(*this) < key(o);
+  }
+};
+
+// What one geometry gives before any random draw.
+struct CleanData {
+  std::vector<Signal> records;             // per receiver
+  std::vector<std::vector<Signal>> links;  // [rx][tx]
+  std::vector<double> tof_s, distance_m;   // [rx * X + tx]
+  std::vector<double> sigma;               // per receiver
+  std::vector<double> two_e_over_n0, crlb_carrier_s, crlb_envelope_s;  // [rx * X + tx]
+};
+
+int PlacesOf(const PlacementSpec& p) {
+  return (p.type == PlacementType::kList || p.type == PlacementType::kGrid)
+             ? std::max<int>(1, static_cast<int>(p.positions_m.size()))
+             : 1;
+}
+
+Vec3 PlaceAt(const PlacementSpec& p, const Vec3& fixed, int visit, std::int64_t trial, RngStream* rng) {
+  switch (p.type) {
+    case PlacementType::kFixed: return p.positions_m.empty() ? fixed : p.positions_m[0];
+    case PlacementType::kList:
+    case PlacementType::kGrid: return p.positions_m.empty() ? fixed : p.positions_m[visit % p.positions_m.size()];
+    case PlacementType::kTrajectory: return p.positions_m.empty() ? fixed : p.positions_m[trial % p.positions_m.size()];
+    case PlacementType::kRandom: {
+      Vec3 v;
+      for (int a = 0; a < 3; ++a) v[a] = rng->Uniform(p.min_m[a], p.max_m[a]);
+      return v;
+    }
+  }
+  return fixed;
+}
+
+std::string NodeText(const YAML::Node& node) {
+  if (node.IsScalar()) return node.Scalar();
+  YAML::Emitter e;
+  e << YAML::Flow << node;
+  return e.c_str();
+}
+
+class Progress {
+ public:
+  Progress(bool quiet, std::ostream& err) : quiet_(quiet), tty_(isatty(STDERR_FILENO)), err_(err) {}
+  void Update(int point, int points, std::int64_t done, std::int64_t total, double seconds) {
+    if (quiet_ || !tty_) return;
+    const double rate = seconds > 0 ? done / seconds : 0;
+    const double left = rate > 0 ? (total - done) / rate : 0;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "\rpoint %d/%d  trial %lld/%lld  %.0f trials/s  %.0f s left   ", point + 1,
+                  points, static_cast<long long>(done), static_cast<long long>(total), rate, left);
+    err_ << buf << std::flush;
+  }
+  void PointDone(int point, int points, const std::string& label, std::int64_t trials, double seconds) {
+    if (quiet_) return;
+    if (tty_) err_ << "\r\033[K";
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "point %d/%d done: %lld trials in %.2f s (%.0f trials/s)%s%s\n", point + 1,
+                  points, static_cast<long long>(trials), seconds, seconds > 0 ? trials / seconds : 0.0,
+                  label.empty() ? "" : "  ", label.c_str());
+    err_ << buf << std::flush;
+  }
+
+ private:
+  bool quiet_, tty_;
+  std::ostream& err_;
+};
+
+// Runs one sweep point and returns its result.
+class PointRunner {
+ public:
+  PointRunner(const PreparedPoint& pp, int index, std::uint64_t seed, std::int64_t trials_per_place, int block)
+      : pp_(pp), scene_(pp.scene), plan_(pp.plan), index_(index), seed_(seed), block_(block) {
+    n_tx_ = static_cast<int>(scene_.transmitters.size());
+    n_rx_ = static_cast<int>(scene_.receivers.size());
+    places_ = 1;
+    for (const auto& t : scene_.transmitters) places_ = std::max(places_, PlacesOf(t.placement));
+    for (const auto& r : scene_.receivers) places_ = std::max(places_, PlacesOf(r.placement));
+    trials_per_place_ = trials_per_place;
+    n_trials_ = places_ * trials_per_place;
+    arch_ = scene_.positioning.architecture;
+    n_targets_ = arch_ == Architecture::kPassive ? n_rx_ : arch_ == Architecture::kActive ? n_tx_ : 0;
+  }
+
+  PointResult Run(Progress* progress, int n_points) {
+    const auto t0 = std::chrono::steady_clock::now();
+    // Geometries of every trial.
+    geometry_of_trial_.resize(n_trials_);
+    std::map<Geometry, int> ids;
+    for (std::int64_t n = 0; n < n_trials_; ++n) {
+      const Geometry g = GeometryOf(n);
+      auto [it, inserted] = ids.emplace(g, static_cast<int>(geometries_.size()));
+      if (inserted) geometries_.push_back(g);
+      geometry_of_trial_[n] = it->second;
+    }
+    const bool one_geometry = geometries_.size() == 1;
+    clean_.assign(geometries_.size(), nullptr);
+
+    PointResult r = Allocate(one_geometry);
+    BuildEstimators();
+
+    for (std::int64_t begin = 0; begin < n_trials_; begin += block_) {
+      const std::int64_t end = std::min<std::int64_t>(n_trials_, begin + block_);
+      // Noise-free data of the geometries this block needs (kept while later blocks need them).
+      std::vector<int> needed;
+      for (std::int64_t n = begin; n < end; ++n) needed.push_back(geometry_of_trial_[n]);
+      std::sort(needed.begin(), needed.end());
+      needed.erase(std::unique(needed.begin(), needed.end()), needed.end());
+      for (size_t g = 0; g < clean_.size(); ++g)
+        if (clean_[g] && !std::binary_search(needed.begin(), needed.end(), static_cast<int>(g)) &&
+            static_cast<int>(g) != 0)
+          clean_[g].reset();
+      std::vector<int> missing;
+      for (int g : needed)
+        if (!clean_[g]) missing.push_back(g);
+#pragma omp parallel for schedule(dynamic, 1)
+      for (int i = 0; i < static_cast<int>(missing.size()); ++i)
+        clean_[missing[i]] = std::make_shared<CleanData>(Render(geometries_[missing[i]]));
+      if (begin == 0) BuildTemplates();
+#pragma omp parallel for schedule(dynamic, 4)
+      for (std::int64_t n = begin; n < end; ++n) RunTrial(n, &r);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (progress) progress->Update(index_, n_points, end, n_trials_, s);
+    }
+    FillLinks(one_geometry, &r);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (progress) progress->PointDone(index_, n_points, pp_.sweep.Label(), n_trials_, s);
+    return r;
+  }
+
+ private:
+  Geometry GeometryOf(std::int64_t n) const {
+    Geometry g;
+    const int visit = static_cast<int>(n / trials_per_place_);
+    for (int i = 0; i < n_tx_; ++i) {
+      RngStream rng(RngKey{seed_, static_cast<std::uint64_t>(index_), static_cast<std::uint64_t>(i),
+                           static_cast<std::uint64_t>(n), RngPurpose::kPlacement, 0});
+      g.tx.push_back(PlaceAt(scene_.transmitters[i].placement, scene_.transmitters[i].position_m, visit, n, &rng));
+    }
+    for (int i = 0; i < n_rx_; ++i) {
+      RngStream rng(RngKey{seed_, static_cast<std::uint64_t>(index_), static_cast<std::uint64_t>(n_tx_ + i),
+                           static_cast<std::uint64_t>(n), RngPurpose::kPlacement, 0});
+      g.rx.push_back(PlaceAt(scene_.receivers[i].placement, scene_.receivers[i].position_m, visit, n, &rng));
+    }
+    return g;
+  }
+
+  CleanData Render(const Geometry& g) const {
+    std::vector<acoustics::Emitter> emitters(n_tx_);
+    for (int i = 0; i < n_tx_; ++i) {
+      emitters[i].position_m = g.tx[i];
+      emitters[i].facing = scene_.transmitters[i].facing.value_or(Vec3::Zero());
+      emitters[i].transducer = plan_.transmitters[i].transducer;
+      emitters[i].emission = plan_.transmitters[i].emission;
+    }
+    std::vector<acoustics::Sensor> sensors(n_rx_);
+    for (int i = 0; i < n_rx_; ++i) {
+      sensors[i].position_m = g.rx[i];
+      sensors[i].facing = scene_.receivers[i].facing.value_or(Vec3::Zero());
+      sensors[i].transducer = plan_.receivers[i].transducer;
+    }
+    acoustics::Propagator prop(plan_.propagation, emitters, sensors);
+    CleanData c;
+    const int L = n_rx_ * n_tx_;
+    c.links.assign(n_rx_, std::vector<Signal>(n_tx_));
+    c.tof_s.resize(L);
+    c.distance_m.resize(L);
+    c.sigma.resize(n_rx_);
+    c.two_e_over_n0.resize(L);
+    c.crlb_carrier_s.resize(L);
+    c.crlb_envelope_s.resize(L);
+    for (int rx = 0; rx < n_rx_; ++rx) {
+      Signal rec;
+      for (int tx = 0; tx < n_tx_; ++tx) {
+        c.links[rx][tx] = prop.RenderLink(rx, tx);
+        c.tof_s[rx * n_tx_ + tx] = prop.DirectDelay_s(rx, tx);
+        c.distance_m[rx * n_tx_ + tx] = prop.DirectDistance_m(rx, tx);
+        if (tx == 0) {
+          rec = c.links[rx][tx];
+        } else {
+          for (size_t i = 0; i < rec.samples.size(); ++i) rec.samples[i] += c.links[rx][tx].samples[i];
+        }
+      }
+      AddFeedthrough(rx, &rec);
+      c.sigma[rx] = NoiseSigma(rx, rec, c);
+      for (int tx = 0; tx < n_tx_; ++tx) {
+        const auto crlb = positioning::TimeDelayCrlb(c.links[rx][tx], c.sigma[rx]);
+        c.two_e_over_n0[rx * n_tx_ + tx] = crlb.two_e_over_n0;
+        c.crlb_carrier_s[rx * n_tx_ + tx] = crlb.carrier_tof_s;
+        c.crlb_envelope_s[rx * n_tx_ + tx] = crlb.envelope_tof_s;
+      }
+      c.records.push_back(std::move(rec));
+    }
+    return c;
+  }
+
+  // Pullano's electrical "pulse": the drive coupled into the receiver, gain x emission delayed by
+  // the transmitter's start plus delay_s.
+  void AddFeedthrough(int rx, Signal* rec) const {
+    const FeedthroughSpec& f = scene_.receivers[rx].feedthrough;
+    if (!f.enabled || f.gain == 0) return;
+    for (int tx = 0; tx < n_tx_; ++tx) {
+      Signal e = plan_.transmitters[tx].emission;
+      const double delay = e.start_s + f.delay_s;
+      e.start_s = 0;
+      acoustics::AddDelayedCopy(e, delay, f.gain, rec);
+    }
+  }
+
+  double NoiseSigma(int rx, const Signal& rec, const CleanData& c) const {
+    const NoiseSpec& n = scene_.noise;
+    if (n.mode == NoiseMode::kStd) return n.std;
+    if (n.mode != NoiseMode::kSnr) return 0.0;
+    if (n.reference == SnrReference::kRecord) return NoiseSigmaForSnr(rec, n.snr_db);
+    double begin = std::numeric_limits<double>::infinity(), end = 0;
+    for (int tx = 0; tx < n_tx_; ++tx) {
+      const Signal& e = plan_.transmitters[tx].emission;
+      begin = std::min(begin, e.start_s + c.tof_s[rx * n_tx_ + tx]);
+      end = std::max(end, e.end_s() + c.tof_s[rx * n_tx_ + tx]);
+    }
+    const double fs = plan_.sample_rate_hz;
+    return NoiseSigmaForSnr(rec, n.snr_db, static_cast<int>(std::floor(begin * fs)),
+                            static_cast<int>(std::ceil(end * fs)));
+  }
+
+  PointResult Allocate(bool one_geometry) {
+    PointResult r;
+    r.index = index_;
+    for (const auto& [key, node] : pp_.sweep.overrides) r.swept.emplace_back(key, NodeText(node));
+    r.speed_of_sound_m_s = plan_.speed_of_sound_m_s;
+    r.trials = static_cast<int>(n_trials_);
+    r.receivers = n_rx_;
+    r.transmitters = n_tx_;
+    r.targets = n_targets_;
+    const std::size_t links = static_cast<std::size_t>(n_trials_) * n_rx_ * n_tx_;
+    r.truth_tof_s.assign(links, kNaN);
+    r.truth_distance_m.assign(links, kNaN);
+    if (n_targets_ > 0) r.truth_position_m.assign(static_cast<std::size_t>(n_trials_) * n_targets_ * 3, kNaN);
+    for (const auto& spec : plan_.estimators) {
+      EstimatorResult e;
+      e.name = spec.name;
+      e.tof_s.assign(links, kNaN);
+      e.status.assign(links, static_cast<std::int32_t>(positioning::TofStatus::kInvalidInput));
+      if (n_targets_ > 0) {
+        e.position_m.assign(static_cast<std::size_t>(n_trials_) * n_targets_ * 3, kNaN);
+        e.position_status.assign(static_cast<std::size_t>(n_trials_) * n_targets_, 0);
+        e.position_status_codes =
+            "0=ok,1=too_few_anchors,2=degenerate_geometry,3=invalid_input,4=no_convergence,5=singular";
+      } else {
+        e.distance_m.assign(links, kNaN);
+      }
+      r.estimators.push_back(std::move(e));
+    }
+    (void)one_geometry;
+    return r;
+  }
+
+  void BuildEstimators() {
+    estimators_.assign(plan_.estimators.size(), {});
+    for (size_t e = 0; e < plan_.estimators.size(); ++e) {
+      estimators_[e].assign(n_rx_, std::vector<std::shared_ptr<positioning::TofEstimator>>(n_tx_));
+      if (plan_.estimators[e].type == "template_xcorr") continue;  // BuildTemplates
+      for (int tx = 0; tx < n_tx_; ++tx) {
+        std::string error;
+        std::shared_ptr<positioning::TofEstimator> est = positioning::MakeTofEstimator(
+            plan_.estimators[e], plan_.references[e][tx], plan_.record_samples, plan_.sample_rate_hz, &error);
+        if (!est) throw UpsimError("estimator " + plan_.estimators[e].name + ": " + error);
+        for (int rx = 0; rx < n_rx_; ++rx) estimators_[e][rx][tx] = est;
+      }
+    }
+  }
+
+  // template_xcorr: the template is the noise-free record of trial 0, its TOF the true one there.
+  void BuildTemplates() {
+    for (size_t e = 0; e < plan_.estimators.size(); ++e) {
+      if (plan_.estimators[e].type != "template_xcorr") continue;
+      const CleanData& c = *clean_[geometry_of_trial_[0]];
+      for (int rx = 0; rx < n_rx_; ++rx)
+        for (int tx = 0; tx < n_tx_; ++tx) {
+          positioning::TofEstimatorSpec spec = plan_.estimators[e];
+          spec.template_xcorr.template_record = c.records[rx];
+          spec.template_xcorr.template_tof_s = c.tof_s[rx * n_tx_ + tx];
+          std::string error;
+          std::shared_ptr<positioning::TofEstimator> est = positioning::MakeTofEstimator(
+              spec, plan_.references[e][tx], plan_.record_samples, plan_.sample_rate_hz, &error);
+          if (!est) throw UpsimError("estimator " + spec.name + ": " + error);
+          estimators_[e][rx][tx] = est;
+        }
+    }
+  }
+
+  void RunTrial(std::int64_t n, PointResult* r) const {
+    const CleanData& c = *clean_[geometry_of_trial_[n]];
+    const Geometry& g = geometries_[geometry_of_trial_[n]];
+    const std::uint64_t un = static_cast<std::uint64_t>(n), pt = static_cast<std::uint64_t>(index_);
+    const std::size_t base = static_cast<std::size_t>(n) * n_rx_ * n_tx_;
+    for (int l = 0; l < n_rx_ * n_tx_; ++l) {
+      r->truth_tof_s[base + l] = c.tof_s[l];
+      r->truth_distance_m[base + l] = c.distance_m[l];
+    }
+    for (int t = 0; t < n_targets_; ++t) {
+      const Vec3& p = arch_ == Architecture::kPassive ? g.rx[t] : g.tx[t];
+      for (int a = 0; a < 3; ++a) r->truth_position_m[(static_cast<std::size_t>(n) * n_targets_ + t) * 3 + a] = p[a];
+    }
+    for (int rx = 0; rx < n_rx_; ++rx) {
+      Signal rec = c.records[rx];
+      if (scene_.multipath.enabled) {
+        RandomEchoOptions eo;
+        eo.count = scene_.multipath.count;
+        eo.reflection = scene_.multipath.reflection;
+        eo.min_separation_s = scene_.multipath.min_separation_s;
+        eo.max_excess_delay_s = scene_.multipath.max_excess_delay_s;
+        for (int tx = 0; tx < n_tx_; ++tx) {
+          RngStream rng(RngKey{seed_, pt, 0, un, RngPurpose::kEchoes, static_cast<std::uint64_t>(rx * n_tx_ + tx)});
+          for (double d : DrawEchoDelays(eo, &rng)) acoustics::AddDelayedCopy(c.links[rx][tx], d, eo.reflection, &rec);
+        }
+      }
+      if (scene_.noise.jitter_s > 0) {
+        // The acquisition starts j late: every arrival appears j earlier in the record.
+        RngStream rng(RngKey{seed_, pt, 0, un, RngPurpose::kJitter, static_cast<std::uint64_t>(rx)});
+        const double j = rng.Normal(0.0, scene_.noise.jitter_s);
+        Signal shifted = rec;
+        std::fill(shifted.samples.begin(), shifted.samples.end(), 0.0);
+        acoustics::AddDelayedCopy(rec, -j, 1.0, &shifted);
+        rec = std::move(shifted);
+      }
+      RngStream noise(RngKey{seed_, pt, 0, un, RngPurpose::kNoise, static_cast<std::uint64_t>(rx)});
+      AddWhiteNoise(c.sigma[rx], &noise, &rec);
+      for (size_t e = 0; e < estimators_.size(); ++e) {
+        EstimatorResult& er = r->estimators[e];
+        for (int tx = 0; tx < n_tx_; ++tx) {
+          const positioning::TofEstimate est = estimators_[e][rx][tx]->Estimate(rec);
+          const std::size_t l = base + rx * n_tx_ + tx;
+          er.status[l] = static_cast<std::int32_t>(est.status);
+          er.tof_s[l] = est.status == positioning::TofStatus::kOk ? est.tof_s : kNaN;
+          if (n_targets_ == 0) er.distance_m[l] = er.tof_s[l] * plan_.speed_of_sound_m_s;
+        }
+      }
+    }
+    if (n_targets_ > 0)
+      for (size_t e = 0; e < estimators_.size(); ++e) Locate(n, g, &r->estimators[e]);
+  }
+
+  void Locate(std::int64_t n, const Geometry& g, EstimatorResult* er) const {
+    const std::size_t base = static_cast<std::size_t>(n) * n_rx_ * n_tx_;
+    const double c = plan_.speed_of_sound_m_s;
+    for (int t = 0; t < n_targets_; ++t) {
+      std::vector<Vec3> anchors;
+      std::vector<double> ranges, times;
+      const int n_anchors = arch_ == Architecture::kPassive ? n_tx_ : n_rx_;
+      for (int a = 0; a < n_anchors; ++a) {
+        const int rx = arch_ == Architecture::kPassive ? t : a;
+        const int tx = arch_ == Architecture::kPassive ? a : t;
+        const double tof = er->tof_s[base + rx * n_tx_ + tx];
+        if (!std::isfinite(tof)) continue;
+        anchors.push_back(arch_ == Architecture::kPassive ? g.tx[a] : g.rx[a]);
+        ranges.push_back(c * tof);
+        times.push_back(tof);
+      }
+      Vec3 p = Vec3::Constant(kNaN);
+      positioning::SolveStatus status;
+      if (scene_.positioning.method == PositioningMethod::kTdoa) {
+        positioning::MultilaterationOptions o;
+        o.loss = loss_;
+        o.loss_scale_m = scene_.positioning.loss_scale_m;
+        o.bounds = Box{scene_.room.size_m};
+        o.mirror = mirror_;
+        o.compute_covariance = false;
+        const auto s = positioning::Multilaterate(anchors, times, c, o);
+        p = s.position_m;
+        status = s.status;
+      } else {
+        positioning::TrilaterationOptions o;
+        o.loss = loss_;
+        o.loss_scale_m = scene_.positioning.loss_scale_m;
+        o.bounds = Box{scene_.room.size_m};
+        o.mirror = mirror_;
+        o.compute_covariance = false;
+        const auto s = positioning::Trilaterate(anchors, ranges, {}, o);
+        p = s.position_m;
+        status = s.status;
+      }
+      const std::size_t k = static_cast<std::size_t>(n) * n_targets_ + t;
+      er->position_status[k] = static_cast<std::int32_t>(status);
+      for (int a = 0; a < 3; ++a) er->position_m[k * 3 + a] = status == positioning::SolveStatus::kOk ? p[a] : kNaN;
+    }
+  }
+
+  void FillLinks(bool one_geometry, PointResult* r) const {
+    LinkTable& L = r->links;
+    L.trials = one_geometry ? 1 : static_cast<int>(n_trials_);
+    const int links = n_rx_ * n_tx_;
+    for (int n = 0; n < L.trials; ++n) {
+      // Trials of one geometry share the figures; recompute cheaply from the stored ones.
+      const int gid = geometry_of_trial_[n];
+      const CleanData* c = clean_[gid].get();
+      std::unique_ptr<CleanData> tmp;
+      if (!c) {
+        tmp = std::make_unique<CleanData>(Render(geometries_[gid]));
+        c = tmp.get();
+      }
+      for (int l = 0; l < links; ++l) {
+        L.sigma.push_back(c->sigma[l / n_tx_]);
+        L.two_e_over_n0.push_back(c->two_e_over_n0[l]);
+        L.crlb_carrier_s.push_back(c->crlb_carrier_s[l]);
+        L.crlb_envelope_s.push_back(c->crlb_envelope_s[l]);
+      }
+    }
+  }
+
+ public:
+  positioning::RobustLoss loss_ = positioning::RobustLoss::kNone;
+  positioning::MirrorChoice mirror_ = positioning::MirrorChoice::kInsideBounds;
+
+ private:
+  const PreparedPoint& pp_;
+  const Scene& scene_;
+  const PointPlan& plan_;
+  int index_;
+  std::uint64_t seed_;
+  int block_;
+  int n_tx_ = 0, n_rx_ = 0, n_targets_ = 0, places_ = 1;
+  std::int64_t trials_per_place_ = 1, n_trials_ = 1;
+  Architecture arch_ = Architecture::kRangeOnly;
+  std::vector<Geometry> geometries_;
+  std::vector<int> geometry_of_trial_;
+  std::vector<std::shared_ptr<CleanData>> clean_;
+  std::vector<std::vector<std::vector<std::shared_ptr<positioning::TofEstimator>>>> estimators_;  // [e][rx][tx]
+};
+
+}  // namespace
+
+int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& err) {
+  try {
+    // 1. Every point read, parsed and planned before any work.
+    Diagnostics diags;
+    PreparedScene prepared;
+    if (!PrepareScene(options.scene_path, options.data_dir, &prepared, &diags)) {
+      err << diags.Format();
+      return 2;
+    }
+    const SceneDocument& doc = prepared.document;
+    std::vector<PreparedPoint>& points = prepared.points;
+    const Scene& first = points[0].scene;
+    const std::uint64_t seed = options.seed.value_or(first.seed);
+
+    // 2. The record.
+    RecordHeader header;
+    header.seed = seed;
+    header.scene_yaml = doc.text;
+    header.scene_path = options.scene_path;
+    if (options.trials) header.overrides = "--trials " + std::to_string(*options.trials);
+    header.total_points = static_cast<int>(points.size());
+    header.error_thresholds_m = DefaultErrorThresholds(points[0].plan.wavelength_m);
+    RecordGeometry geo;
+    geo.room_size_m = {first.room.size_m.x(), first.room.size_m.y(), first.room.size_m.z()};
+    for (const auto& t : first.transmitters)
+      geo.transmitter_position_m.insert(geo.transmitter_position_m.end(), {t.position_m.x(), t.position_m.y(), t.position_m.z()});
+    for (const auto& r : first.receivers)
+      geo.receiver_position_m.insert(geo.receiver_position_m.end(), {r.position_m.x(), r.position_m.y(), r.position_m.z()});
+    geo.located = first.positioning.architecture == Architecture::kPassive  ? "receivers"
+                  : first.positioning.architecture == Architecture::kActive ? "transmitters"
+                                                                            : "none";
+    header.geometry = geo;
+    std::unique_ptr<RecordWriter> writer;
+    if (options.resume) {
+      writer = std::make_unique<RecordWriter>(RecordWriter::OpenForResume(options.output_path, header));
+    } else {
+      RecordWriterOptions wo;
+      wo.force = options.force;
+      writer = std::make_unique<RecordWriter>(RecordWriter::Create(options.output_path, header, wo));
+    }
+
+    if (options.threads > 0) omp_set_num_threads(options.threads);
+    Progress progress(options.quiet, err);
+    for (size_t k = 0; k < points.size(); ++k) {
+      if (writer->IsComplete(static_cast<int>(k))) continue;
+      const Scene& s = points[k].scene;
+      const std::int64_t trials = options.trials ? *options.trials : s.trials;
+      PointRunner runner(points[k], static_cast<int>(k), seed, trials, std::max(1, options.block_trials));
+      runner.loss_ = s.positioning.loss == Loss::kHuber    ? positioning::RobustLoss::kHuber
+                     : s.positioning.loss == Loss::kCauchy ? positioning::RobustLoss::kCauchy
+                                                           : positioning::RobustLoss::kNone;
+      runner.mirror_ = s.positioning.mirror == Mirror::kAbove   ? positioning::MirrorChoice::kPositiveSide
+                       : s.positioning.mirror == Mirror::kBelow ? positioning::MirrorChoice::kNegativeSide
+                                                                : positioning::MirrorChoice::kInsideBounds;
+      const PointResult result = runner.Run(&progress, static_cast<int>(points.size()));
+      writer->WritePoint(result);
+    }
+    if (!options.quiet) out << "wrote " << options.output_path << " (" << points.size() << " points)\n";
+    return 0;
+  } catch (const std::exception& e) {
+    err << "upsim run: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace upsim::engine

@@ -1,0 +1,50 @@
+// Experiment: the trial loop of `upsim run`, from a scene file to a complete HDF5 record.
+//
+// For every sweep point (engine/sweep.h), in order:
+//   1. the point's scene is parsed and planned (engine/plan.h) — all points are checked before
+//      any work, and a refusal anywhere stops the run with exit status 2;
+//   2. each trial's geometry is resolved from the placements: fixed; a list or grid of places
+//      (each place visited with every trial: the record holds places x trials trials, place-major);
+//      random uniform in a box, drawn per trial; or a trajectory (trial n at place n mod length);
+//   3. noise-free records are rendered once per distinct geometry (acoustics::Propagator) and
+//      reused by every trial of that geometry; a receiver's record is the sum of its links;
+//   4. per trial: random echoes (engine/channel.h), the receivers' feedthrough pulse, the
+//      acquisition jitter and white noise are added to a copy; every estimator runs on every
+//      (receiver, transmitter) link; positions are solved per the architecture:
+//        passive     each receiver locates itself from the transmitters (anchors),
+//        active      each transmitter is located by the receivers (anchors),
+//        range_only  no position: distance_m = c TOF per link;
+//   5. the point is handed to the RecordWriter, which commits it atomically (engine/record.h).
+//
+// Reproducibility: every random draw comes from an RngStream keyed by (seed, point, target,
+// trial, purpose, sub), trials write only their own slots of preallocated arrays, and FFT plans
+// are deterministic (FFTW_ESTIMATE), so the file's datasets are bit-identical for any thread
+// count. The random keys: placement (target = transducer index, transmitters first), echoes
+// (sub = receiver * transmitters + transmitter), jitter and noise (sub = receiver).
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <optional>
+#include <string>
+
+namespace upsim::engine {
+
+struct RunOptions {
+  std::string scene_path;
+  std::string output_path;
+  std::string data_dir;              // holds transducers/ (see DefaultDataDir())
+  std::optional<int> trials;         // overrides the scene's trials
+  std::optional<std::uint64_t> seed; // overrides the scene's seed
+  int threads = 0;                   // 0: OpenMP's default
+  bool resume = false;
+  bool force = false;
+  bool quiet = false;
+  // Trials processed (and noise-free geometries cached) per block: bounds memory.
+  int block_trials = 256;
+};
+
+// Runs the experiment; returns 0, 1 (run-time failure) or 2 (refused input). Never throws.
+int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& err);
+
+}  // namespace upsim::engine

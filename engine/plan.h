@@ -1,0 +1,67 @@
+// Plan: the module objects of one sweep point, made from a parsed Scene.
+//
+// ParseScene (engine/scene.h) checks what the file says; BuildPointPlan turns it into the options
+// of the modules (waveforms, acoustics, positioning), synthesises every transmitter's emission,
+// loads the transducer models and builds the TOF estimator specs, and runs every module's own
+// validation, reporting a refusal at the scene key it comes from (file:line) through
+// Scene::ReportError. Nothing here draws random numbers or renders a record: the trial loop
+// (engine/experiment.h) does that.
+//
+// Choices stated here:
+//   * The reference an estimator correlates with is the transmitter's emission
+//     (`reference: emission`, default) or the emission through the transmitter's and the
+//     receiver's band models (`reference: filtered`; with several receivers of different models,
+//     the first receiver's model is used).
+//   * phase_mvs takes its hops from the transmitter's FHSS waveform; fmcw its period and band
+//     from the transmitter's fmcw waveform: either on another waveform type is refused.
+//   * template_xcorr's template record is the noise-free record of trial 0 of the point, and its
+//     template TOF the true direct-path TOF there (a calibration at a known distance).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "acoustics/propagation.h"
+#include "engine/diagnostics.h"
+#include "engine/scene.h"
+#include "positioning/tof_factory.h"
+#include "waveforms/waveform.h"
+
+namespace upsim::engine {
+
+struct TransmitterPlan {
+  std::string id;
+  waveforms::WaveformSpec spec;
+  Signal emission;  // start_s = the transmitter's emission start
+  double nominal_center_hz = 0.0;
+  acoustics::TransducerModel transducer;
+};
+
+struct ReceiverPlan {
+  std::string id;
+  acoustics::TransducerModel transducer;
+};
+
+struct PointPlan {
+  double sample_rate_hz = 0.0;
+  int record_samples = 0;
+  double speed_of_sound_m_s = 0.0;
+  acoustics::PropagationOptions propagation;
+  std::vector<TransmitterPlan> transmitters;
+  std::vector<ReceiverPlan> receivers;
+  std::vector<positioning::TofEstimatorSpec> estimators;  // template_xcorr's template set later
+  // Per estimator and transmitter: the reference signal the estimator correlates with.
+  std::vector<std::vector<Signal>> references;
+  double wavelength_m = 0.0;  // c / centre frequency of the first transmitter (for thresholds)
+};
+
+// Builds the plan of a parsed scene; false with errors in *diags (file:line of the key).
+bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* plan, Diagnostics* diags);
+
+// The emission filtered through the band models of a transmitter and a receiver (frequency
+// domain, zero-padded by `tail_s` for the ring-down of resonant parts).
+Signal FilterThroughTransducers(const Signal& emission, const acoustics::TransducerModel& tx,
+                                const acoustics::TransducerModel& rx, double tail_s = 0.002);
+
+}  // namespace upsim::engine
