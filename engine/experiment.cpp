@@ -516,8 +516,10 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
 
     if (options.threads > 0) omp_set_num_threads(options.threads);
     Progress progress(options.quiet, err);
+    int committed = 0;
     for (size_t k = 0; k < points.size(); ++k) {
       if (writer->IsComplete(static_cast<int>(k))) continue;
+      if (options.stop_after_points >= 0 && committed >= options.stop_after_points) break;
       const Scene& s = points[k].scene;
       const std::int64_t trials = options.trials ? *options.trials : s.trials;
       PointRunner runner(points[k], static_cast<int>(k), seed, trials, std::max(1, options.block_trials));
@@ -529,6 +531,7 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
                                                                 : positioning::MirrorChoice::kInsideBounds;
       const PointResult result = runner.Run(&progress, static_cast<int>(points.size()));
       writer->WritePoint(result);
+      ++committed;
     }
     if (!options.quiet) out << "wrote " << options.output_path << " (" << points.size() << " points)\n";
     return 0;

@@ -42,6 +42,9 @@ struct RunOptions {
   bool quiet = false;
   // Trials processed (and noise-free geometries cached) per block: bounds memory.
   int block_trials = 256;
+  // Stop after committing this many points (-1: all). For tests of --resume: it leaves the file
+  // exactly as an interrupted run would.
+  int stop_after_points = -1;
 };
 
 // Runs the experiment; returns 0, 1 (run-time failure) or 2 (refused input). Never throws.

@@ -1,0 +1,208 @@
+// End-to-end tests of the trial loop: scene file -> RunExperiment -> HDF5 record -> RecordReader.
+#include "engine/experiment.h"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "engine/record.h"
+
+using namespace upsim;
+using namespace upsim::engine;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string TempPath(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("upsim_experiment_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return (dir / name).string();
+}
+
+std::string WriteScene(const std::string& name, const std::string& text) {
+  const std::string path = TempPath(name);
+  std::ofstream(path) << text;
+  return path;
+}
+
+RunOptions Options(const std::string& scene, const std::string& out) {
+  RunOptions o;
+  o.scene_path = scene;
+  o.output_path = out;
+  o.data_dir = std::string(UPSIM_SOURCE_DIR) + "/data";
+  o.quiet = true;
+  o.force = true;
+  return o;
+}
+
+int Run(const RunOptions& o) {
+  std::ostringstream out, err;
+  const int code = RunExperiment(o, out, err);
+  if (code != 0) UNSCOPED_INFO(err.str());
+  return code;
+}
+
+// Three ceiling transmitters with orthogonal chirps, one receiver, an image-source room, a sweep.
+const char* kPassiveScene = R"(upsim: 1
+name: passive_test
+sample_rate_hz: 500000
+room: {size_m: [3, 3, 2.5], reflection: 0.3}
+propagation: {model: image_source, max_order: 2}
+transmitters:
+  - {id: T1, position_m: [0.5, 0.5, 2.4], transducer: ideal}
+  - {id: T2, position_m: [2.5, 0.5, 2.4], transducer: ideal}
+  - {id: T3, position_m: [1.5, 2.5, 2.4], transducer: ideal}
+receivers:
+  - {id: R1, position_m: [1.2, 1.4, 1.0], transducer: ideal}
+waveforms:
+  base: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.002}
+access: {scheme: orthogonal_chirp, waveform: base}
+noise: {snr_db: 0, reference: record}
+multipath: {model: random_echoes, count: 2, reflection: 0.5, min_separation_s: 0.0002, max_excess_delay_s: 0.002}
+estimators:
+  - {name: cc, type: xcorr, refine: parabolic, earliest_peak: 0.7}
+positioning: {architecture: passive}
+trials: 12
+seed: 7
+sweep: {grid: {noise.snr_db: [0, 10]}}
+)";
+
+template <class T>
+void RequireSame(const std::vector<T>& a, const std::vector<T>& b) {
+  REQUIRE(a.size() == b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (std::isnan(static_cast<double>(a[i]))) {
+      REQUIRE(std::isnan(static_cast<double>(b[i])));
+    } else {
+      REQUIRE(a[i] == b[i]);  // bit-identical, not approximately equal
+    }
+  }
+}
+
+void RequireSamePoints(const std::string& pa, const std::string& pb) {
+  const RecordReader a = RecordReader::Open(pa), b = RecordReader::Open(pb);
+  REQUIRE(a.CompletedPoints() == b.CompletedPoints());
+  for (int k : a.CompletedPoints()) {
+    const PointResult x = a.ReadPoint(k), y = b.ReadPoint(k);
+    RequireSame(x.truth_tof_s, y.truth_tof_s);
+    REQUIRE(x.estimators.size() == y.estimators.size());
+    for (size_t e = 0; e < x.estimators.size(); ++e) {
+      RequireSame(x.estimators[e].tof_s, y.estimators[e].tof_s);
+      RequireSame(x.estimators[e].status, y.estimators[e].status);
+      RequireSame(x.estimators[e].position_m, y.estimators[e].position_m);
+    }
+    RequireSame(x.links.sigma, y.links.sigma);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("A run is bit-identical on 1 and 2 threads", "[experiment]") {
+  const std::string scene = WriteScene("passive.yaml", kPassiveScene);
+  RunOptions o1 = Options(scene, TempPath("t1.h5")), o2 = Options(scene, TempPath("t2.h5"));
+  o1.threads = 1;
+  o2.threads = 2;
+  o2.block_trials = 5;  // a different blocking must not matter either
+  REQUIRE(Run(o1) == 0);
+  REQUIRE(Run(o2) == 0);
+  RequireSamePoints(o1.output_path, o2.output_path);
+  const RecordReader r = RecordReader::Open(o1.output_path);
+  REQUIRE(r.CompletedPoints() == std::vector<int>{0, 1});
+  const PointResult p = r.ReadPoint(1);
+  CHECK(p.trials == 12);
+  CHECK(p.targets == 1);
+  REQUIRE(p.swept.size() == 1);
+  CHECK(p.swept[0].first == "noise.snr_db");
+  // At 10 dB with orthogonal chirps, positions are within a few mm of the truth.
+  int good = 0;
+  for (int n = 0; n < p.trials; ++n) {
+    double e2 = 0;
+    for (int a = 0; a < 3; ++a) e2 += std::pow(p.estimators[0].position_m[n * 3 + a] - p.truth_position_m[n * 3 + a], 2);
+    good += std::sqrt(e2) < 0.01;
+  }
+  CHECK(good >= 10);
+}
+
+TEST_CASE("An interrupted run finished with resume equals an uninterrupted one", "[experiment]") {
+  const std::string scene = WriteScene("passive_resume.yaml", kPassiveScene);
+  RunOptions full = Options(scene, TempPath("full.h5"));
+  REQUIRE(Run(full) == 0);
+  RunOptions part = Options(scene, TempPath("part.h5"));
+  part.stop_after_points = 1;
+  REQUIRE(Run(part) == 0);
+  REQUIRE(RecordReader::Open(part.output_path).CompletedPoints() == std::vector<int>{0});
+  part.stop_after_points = -1;
+  part.force = false;
+  part.resume = true;
+  REQUIRE(Run(part) == 0);
+  RequireSamePoints(full.output_path, part.output_path);
+}
+
+TEST_CASE("A run never overwrites an existing record unless forced", "[experiment]") {
+  const std::string scene = WriteScene("passive_force.yaml", kPassiveScene);
+  RunOptions o = Options(scene, TempPath("exists.h5"));
+  o.stop_after_points = 0;
+  REQUIRE(Run(o) == 0);
+  o.force = false;
+  CHECK(Run(o) == 1);
+}
+
+TEST_CASE("A refused scene exits 2 before creating the output", "[experiment]") {
+  std::string text = kPassiveScene;
+  text.replace(text.find("[1.2, 1.4, 1.0]"), 15, "[7.2, 1.4, 1.0]");
+  const std::string scene = WriteScene("bad.yaml", text);
+  RunOptions o = Options(scene, TempPath("never.h5"));
+  fs::remove(o.output_path);
+  std::ostringstream out, err;
+  CHECK(RunExperiment(o, out, err) == 2);
+  CHECK(err.str().find("receivers[0].position_m") != std::string::npos);
+  CHECK_FALSE(fs::exists(o.output_path));
+}
+
+TEST_CASE("End to end: xcorr + parabolic on one noisy path approaches the carrier CRLB", "[experiment]") {
+  // One direct path, a 35-45 kHz 5 ms chirp at 1 MHz, white noise of fixed std: the RMSE of the
+  // TOF over the trials is within 1.3 x the carrier CRLB the run reports, the bias below CRLB / 5
+  // (the bound for 300 trials: the sample mean's own spread is CRLB / sqrt(300) = CRLB / 17).
+  const char* text = R"(upsim: 1
+name: one_path
+sample_rate_hz: 1000000
+duration_s: 0.012
+medium: {air_absorption: none}
+room: {size_m: [4, 4, 3], reflection: 0}
+propagation: {model: direct}
+transmitters:
+  - {id: T1, position_m: [1, 1, 1.5], transducer: ideal, waveform: c}
+receivers:
+  - {id: R1, position_m: [2.3, 2.1, 1.3], transducer: ideal}
+waveforms:
+  c: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}
+noise: {std: 0.002}
+estimators:
+  - {name: cc, type: xcorr, refine: parabolic}
+positioning: {architecture: range_only}
+trials: 300
+seed: 3
+)";
+  const std::string scene = WriteScene("one_path.yaml", text);
+  RunOptions o = Options(scene, TempPath("one_path.h5"));
+  REQUIRE(Run(o) == 0);
+  const PointResult p = RecordReader::Open(o.output_path).ReadPoint(0);
+  REQUIRE(p.links.crlb_carrier_s.size() == 1u);
+  const double crlb = p.links.crlb_carrier_s[0];
+  // 2E/N0 must be in the regime without cycle slips (about 37 dB here).
+  REQUIRE(p.links.two_e_over_n0[0] > 2000);
+  double sum = 0, sum2 = 0;
+  for (int n = 0; n < p.trials; ++n) {
+    REQUIRE(p.estimators[0].status[n] == 0);
+    const double e = p.estimators[0].tof_s[n] - p.truth_tof_s[n];
+    sum += e;
+    sum2 += e * e;
+  }
+  const double bias = sum / p.trials, rmse = std::sqrt(sum2 / p.trials);
+  INFO("crlb " << crlb << " rmse " << rmse << " bias " << bias);
+  CHECK(rmse < 1.3 * crlb);
+  CHECK(rmse > 0.7 * crlb);  // an estimator cannot beat the bound by much (sampling spread ~8 %)
+  CHECK(std::abs(bias) < crlb / 5);
+}
