@@ -40,9 +40,9 @@ WaveformReport Analyze(const Signal& signal) {
   WaveformReport r;
   r.duration_s = n / fs;
 
-  // -20 dB occupied band from a 4x zero-padded energy spectrum.
+  // -20 dB occupied band from a zero-padded energy spectrum (>= 8x, >= 2^16 bins).
   {
-    const int len = NextFastFftSize(std::max(4 * n, 64));
+    const int len = NextFastFftSize(std::max(8 * n, 1 << 16));
     RealFft fft(len);
     const std::vector<Complex> x = fft.Forward(Padded(signal.samples, len));
     std::vector<double> p(x.size());

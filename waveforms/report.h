@@ -4,7 +4,7 @@
 //   duration_s        N / fs.
 //   band_low_hz/high  the -20 dB occupied band: the lowest and highest
 //                     frequency at which the energy spectrum |X(f)|^2 (zero-padded
-//                     FFT, >= 4x oversampled) reaches 1/100 of its peak, edges
+//                     FFT, >= 8x oversampled and >= 2^16 points) reaches 1/100 of its peak, edges
 //                     interpolated linearly (in power) between bins. Outermost
 //                     crossings: a notch inside the band does not split it.
 //   time_bandwidth    duration_s * (band_high_hz - band_low_hz).
@@ -17,6 +17,8 @@
 //                     TB gives about 13.3 dB (sinc); an M-member orthogonal chirp
 //                     (repeated M times) gives 20 log10(M / (M - 1)), its
 //                     repetition peaks (3.5 dB for M = 3), as Khyam's Fig. 3 shows.
+//                     +infinity when the envelope never rises again (a tone
+//                     burst's triangle-like autocorrelation has no sidelobe).
 //
 // WorstCrossCorrelationDb(a, b, periodic): the largest |cross-correlation|
 // of a with b, in dB (20 log10) relative to a's autocorrelation peak (its

@@ -53,7 +53,10 @@ std::vector<double> ZeroCrossings(const Signal& s) {
     double lo = 0, hi = 1;
     for (int it = 0; it < 60; ++it) {
       const double mid = 0.5 * (lo + hi);
-      if ((p(mid) < 0) == (y1 < 0)) lo = mid; else hi = mid;
+      if ((p(mid) < 0) == (y1 < 0))
+        lo = mid;
+      else
+        hi = mid;
     }
     t.push_back((n + 0.5 * (lo + hi)) / s.sample_rate_hz);
   }
@@ -151,8 +154,7 @@ TEST_CASE("Non-linear sweep laws follow their instantaneous-frequency formulas",
   CHECK(err < 2.0);
   // A linear law would be off by kHz in the middle: the laws differ.
   c.sweep_law = SweepLaw::kExponential;
-  err = MaxInstantaneousFrequencyError(Synthesize(c, kFs),
-                                       [&](double t) { return f1 + (f2 - f1) * t / T; });
+  err = MaxInstantaneousFrequencyError(Synthesize(c, kFs), [&](double t) { return f1 + (f2 - f1) * t / T; });
   CHECK(err > 1000.0);
 }
 
@@ -464,7 +466,8 @@ TEST_CASE("FHSS carrier is phase-continuous across hops", "[fhss]") {
     reset[n] = spec.amplitude * std::sin(kTwoPi * hops[h].frequency_hz * ((n - 2200 * h) / kFs));
   }
   double worst_reset = 0;
-  for (size_t n = 0; n + 1 < reset.size(); ++n) worst_reset = std::max(worst_reset, std::abs(reset[n + 1] - reset[n]));
+  for (size_t n = 0; n + 1 < reset.size(); ++n)
+    worst_reset = std::max(worst_reset, std::abs(reset[n + 1] - reset[n]));
   CHECK(worst_reset > bound);
   // With a per-hop Hann taper every hop starts at zero amplitude.
   spec.taper = Taper::kHann;
@@ -504,10 +507,13 @@ TEST_CASE("Every bad parameter is refused with its field name", "[validate]") {
     return c;
   };
   cases.push_back({"zero duration", chirp([](ChirpSpec& c) { c.duration_s = 0; }), kFs, "duration_s"});
-  cases.push_back({"negative duration", chirp([](ChirpSpec& c) { c.duration_s = -1e-3; }), kFs, "duration_s"});
+  cases.push_back(
+      {"negative duration", chirp([](ChirpSpec& c) { c.duration_s = -1e-3; }), kFs, "duration_s"});
   cases.push_back({"NaN duration", chirp([&](ChirpSpec& c) { c.duration_s = nan; }), kFs, "duration_s"});
-  cases.push_back({"one-sample duration", chirp([](ChirpSpec& c) { c.duration_s = 1.2e-6; }), kFs, "duration_s"});
-  cases.push_back({"f_stop above Nyquist", chirp([](ChirpSpec& c) { c.f_stop_hz = 600e3; }), kFs, "f_stop_hz"});
+  cases.push_back(
+      {"one-sample duration", chirp([](ChirpSpec& c) { c.duration_s = 1.2e-6; }), kFs, "duration_s"});
+  cases.push_back(
+      {"f_stop above Nyquist", chirp([](ChirpSpec& c) { c.f_stop_hz = 600e3; }), kFs, "f_stop_hz"});
   cases.push_back({"f_stop at Nyquist", chirp([](ChirpSpec& c) { c.f_stop_hz = 500e3; }), kFs, "f_stop_hz"});
   cases.push_back({"negative f_start", chirp([](ChirpSpec& c) { c.f_start_hz = -1; }), kFs, "f_start_hz"});
   cases.push_back({"NaN f_start", chirp([&](ChirpSpec& c) { c.f_start_hz = nan; }), kFs, "f_start_hz"});
@@ -535,8 +541,8 @@ TEST_CASE("Every bad parameter is refused with its field name", "[validate]") {
   cases.push_back({"one FMCW period", fmcw, kFs, "n_periods"});
   fmcw.n_periods = 0;
   cases.push_back({"zero FMCW periods", fmcw, kFs, "n_periods"});
-  cases.push_back({"FMCW chirp duration", FmcwSpec{chirp([](ChirpSpec& c) { c.duration_s = 0; }), 2}, kFs,
-                   "duration_s"});
+  cases.push_back(
+      {"FMCW chirp duration", FmcwSpec{chirp([](ChirpSpec& c) { c.duration_s = 0; }), 2}, kFs, "duration_s"});
 
   cases.push_back({"tone at 0 Hz", ToneBurstSpec{0, 10}, kFs, "frequency_hz"});
   cases.push_back({"tone above Nyquist", ToneBurstSpec{700e3, 10}, kFs, "frequency_hz"});
@@ -550,8 +556,9 @@ TEST_CASE("Every bad parameter is refused with its field name", "[validate]") {
   cases.push_back({"M < 0", OrthogonalChirpSpec{KhyamChirp(), -2, 0}, kFs, "m"});
   cases.push_back({"member = M", OrthogonalChirpSpec{KhyamChirp(), 3, 3}, kFs, "member"});
   cases.push_back({"negative member", OrthogonalChirpSpec{KhyamChirp(), 3, -1}, kFs, "member"});
-  cases.push_back({"orthogonal base f_stop", OrthogonalChirpSpec{chirp([&](ChirpSpec& c) { c.f_stop_hz = nan; }), 3, 0},
-                   kFs, "f_stop_hz"});
+  cases.push_back({"orthogonal base f_stop",
+                   OrthogonalChirpSpec{chirp([&](ChirpSpec& c) { c.f_stop_hz = nan; }), 3, 0}, kFs,
+                   "f_stop_hz"});
 
   auto fhss = [](auto edit) {
     FhssSpec s = SaadFhss();
@@ -562,7 +569,8 @@ TEST_CASE("Every bad parameter is refused with its field name", "[validate]") {
   cases.push_back({"no hops", fhss([](FhssSpec& s) { s.n_hops = 0; }), kFs, "n_hops"});
   cases.push_back({"zero spacing", fhss([](FhssSpec& s) { s.slot_spacing_hz = 0; }), kFs, "slot_spacing_hz"});
   cases.push_back({"negative f_low", fhss([](FhssSpec& s) { s.f_low_hz = -5; }), kFs, "f_low_hz"});
-  cases.push_back({"zero hop duration", fhss([](FhssSpec& s) { s.hop_duration_s = 0; }), kFs, "hop_duration_s"});
+  cases.push_back(
+      {"zero hop duration", fhss([](FhssSpec& s) { s.hop_duration_s = 0; }), kFs, "hop_duration_s"});
   cases.push_back({"slots above Nyquist", fhss([](FhssSpec&) {}), 70e3, "slot_spacing_hz"});
   cases.push_back({"f_low above Nyquist", fhss([](FhssSpec&) {}), 50e3, "f_low_hz"});
   cases.push_back({"pattern names slot 16", fhss([](FhssSpec& s) {

@@ -41,9 +41,9 @@ void Table(const char* title, AccessScheme scheme, const WaveformSpec& base, int
       worst_periodic = std::max(worst_periodic, WorstCrossCorrelationDb(signals[i], signals[j], true));
       worst_linear = std::max(worst_linear, WorstCrossCorrelationDb(signals[i], signals[j], false));
     }
-    std::printf("T%-3d %9.3f %10.3f %10.1f %10.1f %8.1f %8.2f %14.1f %14.1f\n", i + 1, 1e3 * signals[i].start_s,
-                1e3 * r.duration_s, r.band_low_hz, r.band_high_hz, r.time_bandwidth, r.autocorr_pslr_db,
-                worst_periodic, worst_linear);
+    std::printf("T%-3d %9.3f %10.3f %10.1f %10.1f %8.1f %8.2f %14.1f %14.1f\n", i + 1,
+                1e3 * signals[i].start_s, 1e3 * r.duration_s, r.band_low_hz, r.band_high_hz, r.time_bandwidth,
+                r.autocorr_pslr_db, worst_periodic, worst_linear);
   }
 }
 
@@ -89,8 +89,9 @@ int main() {
   t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < 10; ++i) Analyze(s);
   const double t_analyze = Seconds(t0) / 10;
-  std::printf("\ntimings: Synthesize chirp (5000 samples) %.3f ms, orthogonal chirp (15000) %.3f ms, "
-              "Analyze (15000) %.3f ms\n",
-              1e3 * t_chirp, 1e3 * t_synth, 1e3 * t_analyze);
+  std::printf(
+      "\ntimings: Synthesize chirp (5000 samples) %.3f ms, orthogonal chirp (15000) %.3f ms, "
+      "Analyze (15000) %.3f ms\n",
+      1e3 * t_chirp, 1e3 * t_synth, 1e3 * t_analyze);
   return 0;
 }
