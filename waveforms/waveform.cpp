@@ -82,8 +82,14 @@ class Errors {
 
 void ValidateChirp(const ChirpSpec& c, Errors* e) {
   const bool nonlinear = c.sweep_law != SweepLaw::kLinear;
-  const bool ok_start = e->Frequency("f_start_hz", c.f_start_hz, nonlinear);
-  const bool ok_stop = e->Frequency("f_stop_hz", c.f_stop_hz, nonlinear);
+  bool ok_start = e->Frequency("f_start_hz", c.f_start_hz, false);
+  bool ok_stop = e->Frequency("f_stop_hz", c.f_stop_hz, false);
+  if (nonlinear) {
+    const std::string rule =
+        std::string(": the ") + SweepLawName(c.sweep_law) + " sweep_law needs a frequency > 0";
+    if (ok_start && c.f_start_hz == 0) e->Add("f_start_hz", Num(c.f_start_hz) + rule), ok_start = false;
+    if (ok_stop && c.f_stop_hz == 0) e->Add("f_stop_hz", Num(c.f_stop_hz) + rule), ok_stop = false;
+  }
   if (ok_start && ok_stop && c.f_start_hz == c.f_stop_hz)
     e->Add("f_stop_hz",
            Num(c.f_stop_hz) +

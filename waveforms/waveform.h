@@ -98,27 +98,30 @@ struct ToneBurstSpec {
 // k = i (mod M), so the spectra of two members never multiply to non-zero.
 //
 // Real construction used here (a real emission is the real part of that
-// complex signal): take the ONE-SIDED (analytic) spectrum of the real base
-// chirp, Za[p] = 2 S[p] for 0 < p < N/2 (0 elsewhere), interleave the zeros
-// and shift by i bins as above, and transmit x_i = Re(IDFT_MN(Z_i)) * M, whose
-// spectrum is the Hermitian-symmetric X_i[k] = (Z_i[k] + conj(Z_i[-k])) / 2.
-// Positive frequencies of member i sit on bins = i (mod M), negative ones on
-// bins = -i (mod M). For M >= 3 a member's positive bins can share a residue
-// with another member's negative bins (M = 3: +1 = -2 mod 3), and the two
-// halves meet only at the Nyquist bin: so base bins are kept only for
-// 0 < p with M p + M - 1 < M N / 2 (strictly below Nyquist, including the
-// shift). That drops the DC bin and the Nyquist bin of the base spectrum and
-// nothing else (for a 35-45 kHz chirp at 1 MHz both hold leakage only, some
-// 75 dB below the in-band bins; member 0 differs from the repeated chirp by
-// that much). The positive halves of different members then sit on different
-// residues, the negative halves too, and a positive half never meets a
-// negative half: the
-// supports are disjoint, so the PERIODIC (circular, period M N) cross-correlation
-// of two members is zero up to rounding (tested: >= 100 dB below the
-// autocorrelation peak). Member 0 is the base chirp repeated M times; member i
-// is that signal shifted up in frequency by i / (M T) Hz (66.7 Hz per step for
-// Khyam's 5 ms, M = 3). The aperiodic (linear) cross-correlation is NOT zero:
-// orthogonality needs a receiver correlating over one full period M T.
+// complex signal). Take the ONE-SIDED (analytic) spectrum of the real base
+// chirp, Za[p] = 2 S[p] for 0 < p < N/2 and 0 elsewhere; interleave the zeros
+// and shift by i bins as above (Z_i[M p + i] = Za[p]); transmit
+// x_i = M Re(IDFT_MN(Z_i)). Its spectrum is the Hermitian-symmetric
+// X_i[k] = (Z_i[k] + conj(Z_i[-k])) / 2: positive frequencies on the bins
+// k = i mod M, negative ones on k = -i mod M. For M >= 3 one member's positive
+// residue can equal another's negative residue (M = 3: 1 = -2 mod 3); the two
+// halves can meet only at the Nyquist bin, so base bins are kept only while
+// M p + M - 1 < M N / 2 (the shifted bin stays strictly below Nyquist). That
+// drops the base's DC bin and its Nyquist bin (N even) or top bin (N odd),
+// which a band-pass chirp barely fills: for Khyam's 35-45 kHz / 5 ms at 1 MHz,
+// member 0 differs from the chirp repeated three times by 1.3e-7 of the
+// amplitude (-138 dB). Then positive halves of different members sit on
+// different residues, negative halves too, and no positive half meets a
+// negative half: the spectral supports are disjoint, so the PERIODIC (circular,
+// period M N) cross-correlation of two members vanishes up to rounding (tested:
+// < -100 dB re the autocorrelation peak; measured about -290 dB). Member 0 is
+// the base chirp repeated M times; member i is that signal shifted up in
+// frequency by i / (M T) Hz (66.7 Hz per step for Khyam's 5 ms, M = 3). The
+// naive real part of eq. 9 applied to the real chirp, s_1(t) cos(2 pi i t /
+// (M T)), moves both spectral halves and is NOT orthogonal (M = 3: members 1
+// and 2 share their bins; tested). The aperiodic (linear) cross-correlation of
+// members is not zero either (about -10 dB for Khyam's set): orthogonality
+// needs a receiver that correlates over one full period M T.
 struct OrthogonalChirpSpec {
   ChirpSpec base;  // any valid chirp (sweep law and taper included)
   int m = 1;       // >= 1 members in the set

@@ -333,7 +333,7 @@ TEST_CASE("Orthogonal chirps: member 0 is the repeated chirp, member i is shifte
   double worst = 0;
   for (size_t n = 0; n < m0.samples.size(); ++n)
     worst = std::max(worst, std::abs(m0.samples[n] - chirp.samples[n % 5000]));
-  CHECK(worst < 1e-3);  // only the DC and Nyquist bins (leakage) are dropped
+  CHECK(worst < 1e-5);  // only the DC and Nyquist bins (leakage) are dropped
   // Energy centroid of the spectrum moves by exactly i bins of fs / (M N) = 1 / (M T).
   auto centroid = [](const Signal& x) {
     const int len = static_cast<int>(x.samples.size());
@@ -365,7 +365,7 @@ TEST_CASE("Orthogonal chirps: member 0 is the repeated chirp, member i is shifte
   s.member = 0;
   const Signal single = Synthesize(s, kFs);
   REQUIRE(single.samples.size() == 5000u);
-  for (size_t n = 0; n < 5000; ++n) CHECK(std::abs(single.samples[n] - chirp.samples[n]) < 1e-3);
+  for (size_t n = 0; n < 5000; ++n) CHECK(std::abs(single.samples[n] - chirp.samples[n]) < 1e-5);
 }
 
 TEST_CASE("Orthogonal chirps stay orthogonal for other designs (M = 2, 4, odd N, tapers, laws)",

@@ -2,6 +2,7 @@
 // transmitters) under orthogonal chirps, TDM, FDM and simultaneous emission, plus
 // synthesis/analysis timings. Prints figures only; asserts nothing.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -35,7 +36,7 @@ void Table(const char* title, AccessScheme scheme, const WaveformSpec& base, int
               "band_hi_Hz", "TB", "PSLR_dB", "xcorr_per_dB", "xcorr_lin_dB");
   for (int i = 0; i < n; ++i) {
     const WaveformReport r = Analyze(signals[i]);
-    double worst_periodic = -1e300, worst_linear = -1e300;
+    double worst_periodic = -HUGE_VAL, worst_linear = -HUGE_VAL;
     for (int j = 0; j < n; ++j) {
       if (j == i) continue;
       worst_periodic = std::max(worst_periodic, WorstCrossCorrelationDb(signals[i], signals[j], true));
@@ -43,7 +44,7 @@ void Table(const char* title, AccessScheme scheme, const WaveformSpec& base, int
     }
     std::printf("T%-3d %9.3f %10.3f %10.1f %10.1f %8.1f %8.2f %14.1f %14.1f\n", i + 1,
                 1e3 * signals[i].start_s, 1e3 * r.duration_s, r.band_low_hz, r.band_high_hz, r.time_bandwidth,
-                r.autocorr_pslr_db, worst_periodic, worst_linear);
+                r.autocorr_pslr_db, worst_periodic + 0.0, worst_linear + 0.0);
   }
 }
 
@@ -60,6 +61,8 @@ int main() {
   std::printf("xcorr: worst cross-correlation with the other transmitters, dB re own autocorrelation peak\n");
   std::printf("(periodic: circular over the longer length; linear: lags within +-own duration of the\n");
   std::printf("scheduled alignment; -inf: the emissions never meet within that window).\n");
+  std::printf("The periodic column is the receiver model of orthogonal chirps only: TDM copies are the\n");
+  std::printf("same waveform (0 dB circularly) and are separated in time, which the linear column shows.\n");
   Table("Orthogonal chirps, M = 3", AccessScheme::kOrthogonalChirp, base, 3, fs);
   Table("TDM, slot = 5 ms + 20 ms guard", AccessScheme::kTdm, base, 3, fs);
   Table("FDM, 3 equal sub-bands", AccessScheme::kFdm, base, 3, fs);
