@@ -20,6 +20,9 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// -0.0 dB (rounding just below 0) prints as 0.0.
+double Clean(double db) { return std::abs(db) < 0.05 ? 0.0 : db; }
+
 void Table(const char* title, AccessScheme scheme, const WaveformSpec& base, int n, double fs) {
   AccessOptions options;
   options.scheme = scheme;
@@ -44,7 +47,7 @@ void Table(const char* title, AccessScheme scheme, const WaveformSpec& base, int
     }
     std::printf("T%-3d %9.3f %10.3f %10.1f %10.1f %8.1f %8.2f %14.1f %14.1f\n", i + 1,
                 1e3 * signals[i].start_s, 1e3 * r.duration_s, r.band_low_hz, r.band_high_hz, r.time_bandwidth,
-                r.autocorr_pslr_db, worst_periodic + 0.0, worst_linear + 0.0);
+                r.autocorr_pslr_db, Clean(worst_periodic), Clean(worst_linear));
   }
 }
 
