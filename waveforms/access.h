@@ -56,7 +56,8 @@ struct AccessOptions {
   // Every access-level problem for n_transmitters at sample_rate_hz. Fields are
   // the scene keys of the access block: "scheme", "waveform" (a base type the
   // scheme cannot use, or a base that Validate() refuses: message says which
-  // field), "slot_s", "guard_s", "m", "n_transmitters" (n < 1).
+  // field), "slot_s", "guard_s", "m", and "n_transmitters" for the transmitter
+  // list itself (n < 1, or more transmitters than an fhss base has slots).
   std::vector<SpecError> Validate(int n_transmitters, double sample_rate_hz) const;
   // Validate() folded into one message ("field: message; ..."), house style.
   bool IsValid(int n_transmitters, double sample_rate_hz, std::string* error) const;

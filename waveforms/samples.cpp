@@ -1,6 +1,5 @@
 #include "waveforms/samples.h"
 
-#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -28,7 +27,6 @@ bool ReadSamplesText(const std::string& path, std::vector<double>* out, std::str
     const std::string text = line.substr(first, last - first + 1);
     const char* begin = text.c_str();
     char* end = nullptr;
-    errno = 0;
     const double v = std::strtod(begin, &end);
     const std::string where = path + ":" + std::to_string(line_no) + ": '" + text + "' ";
     if (end == begin || *end != '\0') return fail(where + "is not a number (one sample per line)");

@@ -8,6 +8,8 @@
 // Synthesize(spec, fs) then returns the emitted samples as a Signal with
 // start_s = 0 (the engine shifts start_s for TDM slots); calling it on a spec
 // that Validate refuses is a broken contract (UpsimError).
+// Every function here is pure and thread-safe (no shared state; the FFT plans
+// the orthogonal construction needs are made per call, once per emission).
 //
 // Conventions shared by every type:
 //   * Sample n stands at t = n / fs, n = 0 .. N-1, with N = round(duration * fs)
