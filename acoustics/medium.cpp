@@ -44,6 +44,22 @@ double AirAbsorptionIso9613DbPerM(double frequency_hz, double temperature_c, dou
                                 0.1068 * std::exp(-3352.0 / T) / (frN + f2 / frN)));
 }
 
+NitrogenRelaxation Iso9613NitrogenRelaxation(double temperature_c, double relative_humidity_pct,
+                                             double pressure_kpa) {
+  const double T = CelsiusToKelvin(temperature_c);
+  const double T0 = 293.15, T01 = 273.16, pr = 101.325;
+  const double pa = pressure_kpa / pr;
+  const double C = -6.8346 * std::pow(T01 / T, 1.261) + 4.6151;
+  const double h = relative_humidity_pct * std::pow(10.0, C) / pa;
+  const double tr = T / T0;
+  NitrogenRelaxation n;
+  n.relaxation_frequency_hz =
+      pa / std::sqrt(tr) * (9.0 + 280.0 * h * std::exp(-4.170 * (std::cbrt(1.0 / tr) - 1.0)));
+  // 8.686 f^2 tr^-2.5 0.1068 exp(-3352/T) / (frN + f^2/frN) = limit f^2 / (frN^2 + f^2).
+  n.limit_db_per_m = 8.686 * std::pow(tr, -2.5) * 0.1068 * std::exp(-3352.0 / T) * n.relaxation_frequency_hz;
+  return n;
+}
+
 bool MediumOptions::IsValid(std::string* error) const {
   auto bad = [&](const char* key, double v, const char* rule) {
     std::ostringstream s;
@@ -77,6 +93,11 @@ double Medium::absorption_db_per_m(double frequency_hz) const {
   if (options_.air_absorption == AirAbsorption::kNone) return 0.0;
   return AirAbsorptionIso9613DbPerM(std::abs(frequency_hz), options_.temperature_c,
                                     options_.relative_humidity_pct, options_.pressure_kpa);
+}
+
+NitrogenRelaxation Medium::nitrogen_relaxation() const {
+  if (options_.air_absorption == AirAbsorption::kNone) return NitrogenRelaxation{};
+  return Iso9613NitrogenRelaxation(options_.temperature_c, options_.relative_humidity_pct, options_.pressure_kpa);
 }
 
 double Medium::AbsorptionFactor(double frequency_hz, double distance_m) const {

@@ -28,6 +28,16 @@ double SpeedOfSoundCramer(double temperature_c, double relative_humidity_pct, do
 double AirAbsorptionIso9613DbPerM(double frequency_hz, double temperature_c, double relative_humidity_pct,
                                   double pressure_kpa);
 
+// ISO 9613-1's nitrogen-relaxation term written as alpha_N(f) = limit_db_per_m f^2 / (f_rN^2 + f^2).
+// f_rN is a few hundred hertz, so this term is nearly constant over ultrasound but gives every
+// path's impulse response a millisecond-long, low-level tail; renderers treat it separately.
+struct NitrogenRelaxation {
+  double relaxation_frequency_hz = 0.0;  // f_rN
+  double limit_db_per_m = 0.0;           // alpha_N for f >> f_rN
+};
+NitrogenRelaxation Iso9613NitrogenRelaxation(double temperature_c, double relative_humidity_pct,
+                                             double pressure_kpa);
+
 enum class AirAbsorption {
   kNone,     // lossless air
   kIso9613,  // ISO 9613-1, frequency dependent
@@ -55,6 +65,8 @@ class Medium {
   bool has_absorption() const { return options_.air_absorption != AirAbsorption::kNone; }
   // alpha(f) in dB/m of pressure amplitude; 0 for AirAbsorption::kNone.
   double absorption_db_per_m(double frequency_hz) const;
+  // The nitrogen-relaxation part of absorption_db_per_m (zero for kNone).
+  NitrogenRelaxation nitrogen_relaxation() const;
   // Amplitude factor A(f, d) = 10^(-alpha(f) d / 20) along a path of distance_m.
   double AbsorptionFactor(double frequency_hz, double distance_m) const;
 

@@ -29,10 +29,12 @@ double BesselI0(double x) {
 // Design target of the kernel: ripple and aliases below 10^(-kKernelAttenuationDb / 20) in the
 // passband (130 dB: measured worst case < 1e-6 for passbands 0.05-0.4 fs).
 constexpr double kKernelAttenuationDb = 130.0;
+// Points of the Kaiser window table.
+constexpr int kWindowTable = 1024;
 // Taylor remainder allowed per path in the absorption expansion (relative amplitude).
 constexpr double kTaylorTolerance = 1e-6;
 // Absorption filters are truncated where they fall below this fraction of their peak.
-constexpr double kFilterTailTolerance = 1e-10;
+constexpr double kFilterTailTolerance = 1e-9;
 
 // Smooth (C-infinity) taper: 1 up to pb, 0 from fs / 2, so that the absorption filter's
 // periodic spectrum has no kink at fs / 2 and its impulse response is short.
@@ -84,7 +86,26 @@ FractionalDelayKernel::FractionalDelayKernel(double sample_rate_hz, double passb
   const double length = (kKernelAttenuationDb - 8.0) / (2.285 * dw);
   half_width_ = std::max(2, static_cast<int>(std::ceil(length / 2.0)));
   beta_ = 0.1102 * (kKernelAttenuationDb - 8.7);
-  inv_i0_beta_ = 1.0 / BesselI0(beta_);
+  // I0(beta sqrt(v)) = sum_k c_k v^k with c_k = (beta^2 / 4)^k / (k!)^2: entire in v, so the
+  // table (value and slope from the series) interpolates smoothly up to v = 0 (the window edge).
+  std::vector<double> c(1, 1.0);
+  for (int k = 1; k < 120; ++k) c.push_back(c.back() * 0.25 * beta_ * beta_ / (static_cast<double>(k) * k));
+  const double inv_i0 = 1.0 / BesselI0(beta_);
+  window_.resize(kWindowTable + 1);
+  window_slope_.resize(kWindowTable + 1);
+  for (int j = 0; j <= kWindowTable; ++j) {
+    const double v = static_cast<double>(j) / kWindowTable;
+    double w = 0.0, dw = 0.0, vk = 1.0;
+    for (size_t k = 0; k < c.size(); ++k) {
+      if (k > 0) dw += k * c[k] * (vk / v);
+      w += c[k] * vk;
+      vk *= v;
+      if (j == 0) break;
+    }
+    if (j == 0) dw = c[1];
+    window_[j] = w * inv_i0;
+    window_slope_[j] = dw * inv_i0 / kWindowTable;  // per table step
+  }
 }
 
 long FractionalDelayKernel::Taps(double x, double* taps) const {
@@ -98,7 +119,11 @@ long FractionalDelayKernel::Taps(double x, double* taps) const {
   for (int i = 0; i < 2 * half_width_; ++i, sign = -sign) {
     const double t = static_cast<double>(i - half_width_ + 1) - frac;  // n - x, in (-H, H]
     const double r = t * inv_h;
-    const double w = BesselI0(beta_ * std::sqrt(std::max(0.0, 1.0 - r * r))) * inv_i0_beta_;
+    const double pos = std::max(0.0, 1.0 - r * r) * kWindowTable;
+    const int j = std::min(static_cast<int>(pos), kWindowTable - 1);
+    const double u = pos - j, u2 = u * u, u3 = u2 * u;
+    const double w = (2 * u3 - 3 * u2 + 1) * window_[j] + (u3 - 2 * u2 + u) * window_slope_[j] +
+                     (-2 * u3 + 3 * u2) * window_[j + 1] + (u3 - u2) * window_slope_[j + 1];
     const double sinc = std::abs(t) < 1e-12 ? 1.0 : sign * s0 / (kPi * t);
     taps[i] = w * sinc;
   }
@@ -122,13 +147,87 @@ void RenderLossless(const std::vector<ImageSource>& images, const FractionalDela
   }
 }
 
+// Adds the nitrogen-relaxation correction of absorption to out[0 .. n):
+//   sum_k G_k [x_k l(t - tau_k) + x_k^2 / 2 (l * l)(t - tau_k)],  G_k = g_k exp(-x_k),
+// with l the two-sided exponential of unit area whose spectrum is the Lorentzian
+// L(f) = f_N^2 / (f_N^2 + f^2): l(t) = (a / 2) exp(-a |t|), (l * l)(t) = (a / 4)(1 + a |t|) exp(-a |t|),
+// a = 2 pi f_N. Sampled exactly at each sample (the kinks alias at the 1e-9 level), by one
+// forward and one backward recursion over two states; images sorted by arrival position xs.
+// Terms x^3 / 6 and beyond are left out: below 1e-6 for paths up to ~60 m (0.17 s), 2e-4 at
+// 340 m, and only at the few bins below ~1 kHz where L(f) is not negligible.
+void AddNitrogenCorrection(const std::vector<ImageSource>& images, const std::vector<int>& order,
+                           const std::vector<double>& xs, double gamma_n_inf, double f_n_hz, double fs,
+                           long n, double* out) {
+  const double b = kTwoPi * f_n_hz / fs;  // a in samples^-1
+  const double r = std::exp(-b);
+  const size_t k_count = order.size();
+  std::vector<double> A(k_count), B(k_count);
+  for (size_t i = 0; i < k_count; ++i) {
+    const ImageSource& im = images[order[i]];
+    const double x = gamma_n_inf * im.path_m;
+    const double g = im.gain * std::exp(-x);
+    A[i] = g * (x * b / 2.0 + x * x * b / 8.0);
+    B[i] = g * x * x * b * b / 8.0;
+  }
+  // Forward: images at or before sample j contribute exp(-b u) (A + B u), u = j - x >= 0.
+  double s0 = 0.0, s1 = 0.0;
+  size_t p = 0;
+  for (long j = 0; j < n; ++j) {
+    if (j > 0) {
+      s0 = r * (s0 + s1);
+      s1 = r * s1;
+    }
+    while (p < k_count && xs[order[p]] <= static_cast<double>(j)) {
+      const double u = j - xs[order[p]];
+      const double e = std::exp(-b * u);
+      s0 += e * (A[p] + B[p] * u);
+      s1 += e * B[p];
+      ++p;
+    }
+    out[j] += s0;
+  }
+  // Backward: images after sample j, u = x - j > 0.
+  s0 = s1 = 0.0;
+  long q = static_cast<long>(k_count) - 1;
+  for (long j = n - 1; j >= 0; --j) {
+    if (j < n - 1) {
+      s0 = r * (s0 + s1);
+      s1 = r * s1;
+    }
+    while (q >= 0 && xs[order[q]] > static_cast<double>(j)) {
+      const double u = xs[order[q]] - j;
+      const double e = std::exp(-b * u);
+      s0 += e * (A[q] + B[q] * u);
+      s1 += e * B[q];
+      --q;
+    }
+    out[j] += s0;
+  }
+}
+
+// Absorption. ISO 9613-1's alpha(f) is split as alpha(f) = alpha_main(f) - alpha_N_inf L(f), with
+// L(f) = f_N^2 / (f_N^2 + f^2) the nitrogen relaxation's Lorentzian (f_N ~ 300 Hz) and
+// alpha_main = alpha + alpha_N_inf L smooth on the scale of the oxygen relaxation (~35 kHz),
+// so its impulse responses are short. Then per path
+//   A(f, d) = exp(-gamma_main(f) d) exp(x L(f)),  x = gamma_N_inf d  (gamma = alpha ln10 / 20),
+// the first factor rendered by segments (Taylor expansion about each segment's d0, FFT
+// filtering), the second, minus 1, as x L + x^2 L^2 / 2 by AddNitrogenCorrection (where L is
+// not negligible, f < a few kHz, exp(-gamma_main d) = exp(-gamma_N_inf d) to better than 1e-8).
 void RenderAbsorbing(const std::vector<ImageSource>& images, const Medium& medium,
                      const FractionalDelayKernel& kernel, const RenderOptions& o, double* out) {
   const double fs = o.sample_rate_hz;
   const long n = o.n_samples;
   const double pb = kernel.passband_hz();
   const int H = kernel.half_width();
+  const int size = kernel.size();
   const double ln10_20 = std::log(10.0) / 20.0;
+  const NitrogenRelaxation nitrogen = medium.nitrogen_relaxation();
+  const double g_n = nitrogen.limit_db_per_m * ln10_20;
+  const double f_n = nitrogen.relaxation_frequency_hz;
+  auto gamma_main = [&](double f) {
+    const double lorentz = f_n > 0 ? f_n * f_n / (f_n * f_n + f * f) : 0.0;
+    return medium.absorption_db_per_m(f) * ln10_20 + g_n * lorentz;
+  };
 
   // Arrival positions, in samples from out[0], and the longest path.
   std::vector<int> order(images.size());
@@ -141,14 +240,14 @@ void RenderAbsorbing(const std::vector<ImageSource>& images, const Medium& mediu
   }
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return x[a] < x[b]; });
 
-  // Half-length of the absorption filter of the longest path: measured on its impulse response.
+  // Half-length of the main absorption filter of the longest path, measured on its impulse response.
   int ha = 0;
   for (int n_test = 4096;; n_test *= 2) {
     RealFft fft(n_test);
     std::vector<Complex> spec(fft.spectrum_size());
     for (int b = 0; b < fft.spectrum_size(); ++b) {
       const double f = b * fs / n_test;
-      spec[b] = Taper(f, pb, fs / 2) * std::exp(-medium.absorption_db_per_m(f) * ln10_20 * d_max);
+      spec[b] = Taper(f, pb, fs / 2) * std::exp(-gamma_main(f) * d_max);
     }
     std::vector<double> a(n_test);
     fft.Inverse(spec.data(), a.data());
@@ -163,22 +262,23 @@ void RenderAbsorbing(const std::vector<ImageSource>& images, const Medium& mediu
     }
   }
   const int margin = H + ha;
-  int seg = o.segment_samples > 0 ? o.segment_samples : std::max(1024, 4 * margin);
+  const int seg = o.segment_samples > 0 ? o.segment_samples : std::max(1024, 4 * margin);
   const int n_fft = NextFastFftSize(seg + 2 * margin + 1);
   RealFft fft(n_fft);
   const int n_bins = fft.spectrum_size();
   std::vector<double> gamma(n_bins), taper(n_bins);
   for (int b = 0; b < n_bins; ++b) {
     const double f = b * fs / n_fft;
-    gamma[b] = medium.absorption_db_per_m(f) * ln10_20;
+    gamma[b] = gamma_main(f);
     taper[b] = Taper(f, pb, fs / 2) / n_fft;  // includes the inverse FFT's 1/N
   }
-  const double gamma_pb = medium.absorption_db_per_m(pb) * ln10_20;
+  const double gamma_pb = gamma_main(pb);
+
 
   std::vector<std::vector<double>> trains;
   std::vector<std::vector<Complex>> spectra;
   std::vector<Complex> y_spec(n_bins);
-  std::vector<double> y(n_fft), taps(kernel.size());
+  std::vector<double> y(n_fft), taps(size);
 
   size_t i0 = 0;
   while (i0 < order.size()) {
@@ -192,8 +292,7 @@ void RenderAbsorbing(const std::vector<ImageSource>& images, const Medium& mediu
       d_hi = std::max(d_hi, images[order[i1]].path_m);
       ++i1;
     }
-    // Segment entirely outside the output: skip it.
-    if (origin + n_fft <= 0 || origin >= n) {
+    if (origin + n_fft <= 0 || origin >= n) {  // entirely outside the output
       i0 = i1;
       continue;
     }
@@ -220,12 +319,12 @@ void RenderAbsorbing(const std::vector<ImageSource>& images, const Medium& mediu
       double w = im.gain;
       for (int m = 0; m <= m_order; ++m, w *= delta) {
         double* t = trains[m].data() + first;
-        for (int j = 0; j < kernel.size(); ++j) t[j] += w * taps[j];
+        for (int j = 0; j < size; ++j) t[j] += w * taps[j];
       }
     }
     for (int m = 0; m <= m_order; ++m) fft.Forward(trains[m].data(), spectra[m].data());
     for (int b = 0; b < n_bins; ++b) {
-      Complex term = taper[b] * std::exp(-gamma[b] * d0);
+      double term = taper[b] * std::exp(-gamma[b] * d0);
       Complex acc = spectra[0][b] * term;
       for (int m = 1; m <= m_order; ++m) {
         term *= -gamma[b] / m;
@@ -238,6 +337,8 @@ void RenderAbsorbing(const std::vector<ImageSource>& images, const Medium& mediu
     for (long i = lo; i < hi; ++i) out[origin + i] += y[i];
     i0 = i1;
   }
+
+  if (g_n > 0.0 && f_n > 0.0) AddNitrogenCorrection(images, order, x, g_n, f_n, fs, n, out);
 }
 
 }  // namespace

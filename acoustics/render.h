@@ -68,7 +68,9 @@ class FractionalDelayKernel {
   double passband_hz_;
   int half_width_;
   double beta_;
-  double inv_i0_beta_;
+  // Kaiser window w(v) = I0(beta sqrt(v)) / I0(beta), v = 1 - (t / H)^2, and dw/dv, tabulated
+  // on a uniform grid of v for cubic Hermite interpolation (relative error < 1e-11).
+  std::vector<double> window_, window_slope_;
 };
 
 // Adds the rendered response of images into out[0 .. n_samples) (taps falling outside are
