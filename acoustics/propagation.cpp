@@ -1,3 +1,286 @@
 #include "acoustics/propagation.h"
 
-namespace upsim::acoustics {}  // namespace upsim::acoustics
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "engine/core/errors.h"
+#include "engine/core/units.h"
+
+namespace upsim::acoustics {
+
+namespace {
+
+// Samples either side of the rendered response kept for the non-causal kernels (fractional
+// delay, absorption filters of long paths) beyond the transducer padding.
+constexpr int kKernelMargin = 640;
+
+// How long the band filter of a transducer rings (either side for zero phase): its slowest
+// Butterworth pole decays as exp(-pi B sin(pi / 2n) t); 16 time constants = 1e-7.
+double RingSamples(const TransducerModel& m, double fs) {
+  if (m.kind == TransducerKind::kIdeal) return 0.0;
+  const double bw = m.UpperEdgeHz() - m.LowerEdgeHz();
+  return 16.0 / (kPi * bw * std::sin(kPi / (2.0 * m.order))) * fs;
+}
+
+double Angle(const Vec3& facing, const Vec3& direction) {
+  const double nf = facing.norm(), nd = direction.norm();
+  if (nf == 0.0 || nd == 0.0) return 0.0;
+  return std::acos(std::clamp(facing.dot(direction) / (nf * nd), -1.0, 1.0));
+}
+
+bool FiniteVec(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+
+}  // namespace
+
+bool PropagationOptions::IsValid(std::string* error) const {
+  std::string e;
+  if (!room.IsValid(&e)) return Fail(error, e);
+  if (!medium.IsValid(&e)) return Fail(error, e);
+  std::ostringstream s;
+  if (model != PropagationModel::kImageSource && model != PropagationModel::kDirect) {
+    s << "propagation.model = " << static_cast<int>(model) << ": must be image_source or direct";
+    return Fail(error, s.str());
+  }
+  if (max_order < -1) {
+    s << "propagation.max_order = " << max_order << ": must be -1 (every image within the record) or >= 0";
+    return Fail(error, s.str());
+  }
+  if (!std::isfinite(sample_rate_hz) || sample_rate_hz <= 0.0) {
+    s << "sample_rate_hz = " << sample_rate_hz << ": must be finite and > 0";
+    return Fail(error, s.str());
+  }
+  if (n_samples <= 0) {
+    s << "n_samples = " << n_samples << ": the record must have at least one sample";
+    return Fail(error, s.str());
+  }
+  if (!std::isfinite(passband_hz) || passband_hz < 0.0 || passband_hz > 0.4 * sample_rate_hz) {
+    s << "passband_hz = " << passband_hz << ": must be 0 (automatic) or in (0, 0.4 fs]";
+    return Fail(error, s.str());
+  }
+  return true;
+}
+
+bool ValidatePropagation(const PropagationOptions& options, const std::vector<Emitter>& emitters,
+                         const std::vector<Sensor>& sensors, std::string* error) {
+  if (!options.IsValid(error)) return false;
+  const Box box{options.room.size_m};
+  const double fs = options.sample_rate_hz;
+  auto check_part = [&](const std::string& what, const Vec3& p, const Vec3& facing, const TransducerModel& m) {
+    if (!FiniteVec(p) || box.DistanceToNearestWall(p) <= 0.0) {
+      return Fail(error, what + ".position_m = " + FormatVec3(p) + ": must be strictly inside the room (size_m = " +
+                             FormatVec3(options.room.size_m) + "), not on a wall");
+    }
+    if (!FiniteVec(facing)) return Fail(error, what + ".facing = " + FormatVec3(facing) + ": must be finite");
+    std::string e;
+    if (!m.IsValid(&e)) return Fail(error, what + ": " + e);
+    if (2.0 * m.HighestFrequencyHz() >= fs) {
+      std::ostringstream s;
+      s << what << ": sample_rate_hz = " << fs << " is not above twice the highest frequency of transducer '"
+        << m.name << "' (" << m.HighestFrequencyHz() << " Hz)";
+      return Fail(error, s.str());
+    }
+    return true;
+  };
+  for (size_t i = 0; i < emitters.size(); ++i) {
+    const Emitter& t = emitters[i];
+    const std::string what = "transmitters[" + std::to_string(i) + "]";
+    if (!check_part(what, t.position_m, t.facing, t.transducer)) return false;
+    if (t.emission.sample_rate_hz != fs) {
+      std::ostringstream s;
+      s << what << ".emission: sample_rate_hz = " << t.emission.sample_rate_hz << " differs from the scene's " << fs;
+      return Fail(error, s.str());
+    }
+    if (!std::isfinite(t.emission.start_s) || std::abs(t.emission.start_s) > 1e4) {
+      return Fail(error, what + ".emission.start_s: must be finite (and |start_s| <= 1e4 s)");
+    }
+    for (double v : t.emission.samples) {
+      if (!std::isfinite(v)) return Fail(error, what + ".emission: samples must be finite");
+    }
+  }
+  for (size_t i = 0; i < sensors.size(); ++i) {
+    if (!check_part("receivers[" + std::to_string(i) + "]", sensors[i].position_m, sensors[i].facing,
+                    sensors[i].transducer))
+      return false;
+  }
+  return true;
+}
+
+Propagator::Propagator(const PropagationOptions& options, const std::vector<Emitter>& emitters,
+                       const std::vector<Sensor>& sensors)
+    : options_(options), emitters_(emitters), sensors_(sensors), medium_([&] {
+        std::string error;
+        if (!ValidatePropagation(options, emitters, sensors, &error)) throw UpsimError("Propagator: " + error);
+        return options.medium;
+      }()) {
+  const double fs = options_.sample_rate_hz;
+  const double c = medium_.speed_of_sound_m_s();
+  // Transducers see the medium's speed of sound (piston k = 2 pi f / c).
+  double ring_tx = 0.0, ring_rx = 0.0, f_high = 0.0;
+  for (auto& t : emitters_) {
+    t.transducer.speed_of_sound_m_s = c;
+    ring_tx = std::max(ring_tx, RingSamples(t.transducer, fs));
+    f_high = std::max(f_high, t.transducer.HighestFrequencyHz());
+  }
+  for (auto& r : sensors_) {
+    r.transducer.speed_of_sound_m_s = c;
+    ring_rx = std::max(ring_rx, RingSamples(r.transducer, fs));
+    f_high = std::max(f_high, r.transducer.HighestFrequencyHz());
+  }
+  passband_hz_ = options_.passband_hz > 0.0 ? options_.passband_hz
+                                            : std::min(0.4 * fs, std::max(fs / 8.0, 1.2 * f_high));
+  const FractionalDelayKernel kernel(fs, passband_hz_);
+  const int pad = static_cast<int>(std::ceil(ring_tx + ring_rx)) + kernel.half_width() + kKernelMargin;
+  pre_samples_ = pad;
+  const long n = options_.n_samples;
+
+  plans_.resize(emitters_.size());
+  for (size_t tx = 0; tx < emitters_.size(); ++tx) {
+    TxPlan& plan = plans_[tx];
+    const Signal& e = emitters_[tx].emission;
+    const double s = e.start_s * fs;
+    plan.start_int = static_cast<long>(std::floor(s));
+    plan.start_frac = s - std::floor(s);
+    // The response is needed from the emission start to the record end (plus margins).
+    const long span = std::max(0L, n - plan.start_int);
+    plan.ir_samples = static_cast<int>(pad + span + pad);
+    const long le = static_cast<long>(e.samples.size());
+    plan.fft = std::make_unique<RealFft>(NextFastFftSize(static_cast<int>(plan.ir_samples + le + pad)));
+  }
+
+  links_.resize(sensors_.size() * emitters_.size());
+  for (size_t rx = 0; rx < sensors_.size(); ++rx) {
+    const Sensor& sensor = sensors_[rx];
+    for (size_t tx = 0; tx < emitters_.size(); ++tx) {
+      const Emitter& em = emitters_[tx];
+      const TxPlan& plan = plans_[tx];
+      Link& l = links_[rx * emitters_.size() + tx];
+      ImageSourceOptions io;
+      io.speed_of_sound_m_s = c;
+      if (options_.model == PropagationModel::kDirect) {
+        io.max_order = 0;
+        io.max_delay_s = std::numeric_limits<double>::infinity();
+      } else {
+        io.max_order = options_.max_order;
+        io.max_delay_s = (n - plan.start_int + pad) / fs;
+      }
+      if (io.max_delay_s > 0.0) l.images = ComputeImageSources(options_.room, em.position_m, sensor.position_m, io);
+      // Directivity per image at each transducer's DirectivityFrequencyHz().
+      const bool tx_omni = em.facing.norm() == 0.0 || em.transducer.directivity == Directivity::kOmni;
+      const bool rx_omni = sensor.facing.norm() == 0.0 || sensor.transducer.directivity == Directivity::kOmni;
+      const double f_tx = em.transducer.DirectivityFrequencyHz(), f_rx = sensor.transducer.DirectivityFrequencyHz();
+      l.weights.resize(l.images.size());
+      for (size_t k = 0; k < l.images.size(); ++k) {
+        const ImageSource& im = l.images[k];
+        double w = 1.0;
+        if (!tx_omni) {
+          Vec3 dep = sensor.position_m - im.position_m;
+          for (int a = 0; a < 3; ++a)
+            if ((im.wall_hits[2 * a] + im.wall_hits[2 * a + 1]) % 2) dep[a] = -dep[a];
+          w *= em.transducer.DirectivityGain(Angle(em.facing, dep), f_tx);
+        }
+        if (!rx_omni) w *= sensor.transducer.DirectivityGain(Angle(sensor.facing, im.position_m - sensor.position_m), f_rx);
+        l.weights[k] = w;
+      }
+      // Levels.
+      double scale = 1.0;
+      if (em.transducer.has_source_level()) {
+        scale *= std::sqrt(2.0) * kReferencePressurePa * DbToAmplitude(em.transducer.source_level_db_spl) * 4.0 *
+                 kPi * 0.3;
+      }
+      if (sensor.transducer.has_sensitivity()) scale *= DbToAmplitude(sensor.transducer.sensitivity_db_re_1v_per_pa);
+      l.scale = scale;
+      // Drive spectrum: emission through both band filters, scaled, with the inverse FFT's 1/N.
+      const RealFft& fft = *plan.fft;
+      FftwVector<double> buf(fft.size(), 0.0);
+      std::copy(em.emission.samples.begin(), em.emission.samples.end(), buf.begin());
+      l.drive.resize(fft.spectrum_size());
+      fft.Forward(buf.data(), l.drive.data());
+      for (int b = 0; b < fft.spectrum_size(); ++b) {
+        const double f = b * fs / fft.size();
+        l.drive[b] *= scale / fft.size() * em.transducer.Response(f) * sensor.transducer.Response(f);
+      }
+      if (fft.size() % 2 == 0) l.drive.back() = l.drive.back().real();  // Nyquist bin of a real signal
+    }
+  }
+}
+
+const Propagator::Link& Propagator::link(int rx, int tx) const {
+  if (rx < 0 || rx >= num_receivers() || tx < 0 || tx >= num_transmitters()) {
+    throw UpsimError("Propagator: link (rx " + std::to_string(rx) + ", tx " + std::to_string(tx) + ") out of range");
+  }
+  return links_[static_cast<size_t>(rx) * emitters_.size() + tx];
+}
+
+const std::vector<ImageSource>& Propagator::Images(int rx, int tx) const { return link(rx, tx).images; }
+const std::vector<double>& Propagator::DirectivityWeights(int rx, int tx) const { return link(rx, tx).weights; }
+double Propagator::LinkScale(int rx, int tx) const { return link(rx, tx).scale; }
+
+double Propagator::DirectDistance_m(int rx, int tx) const {
+  link(rx, tx);
+  return (sensors_[rx].position_m - emitters_[tx].position_m).norm();
+}
+
+double Propagator::DirectDelay_s(int rx, int tx) const {
+  return DirectDistance_m(rx, tx) / medium_.speed_of_sound_m_s();
+}
+
+Signal Propagator::RenderLink(int rx, int tx) const {
+  const Link& l = link(rx, tx);
+  const TxPlan& plan = plans_[tx];
+  const double fs = options_.sample_rate_hz;
+  const long n = options_.n_samples;
+  Signal record;
+  record.sample_rate_hz = fs;
+  record.start_s = 0.0;
+  record.samples.assign(n, 0.0);
+  if (l.images.empty() || emitters_[tx].emission.samples.empty()) return record;
+
+  std::vector<ImageSource> weighted;
+  weighted.reserve(l.images.size());
+  for (size_t k = 0; k < l.images.size(); ++k) {
+    if (l.weights[k] == 0.0) continue;
+    weighted.push_back(l.images[k]);
+    weighted.back().gain *= l.weights[k];
+  }
+  const RealFft& fft = *plan.fft;
+  FftwVector<double> h(fft.size(), 0.0);
+  RenderOptions ro;
+  ro.sample_rate_hz = fs;
+  ro.n_samples = plan.ir_samples;
+  ro.start_s = -(pre_samples_ + plan.start_frac) / fs;  // h[i] at t = (i - pre - frac) / fs after start
+  ro.passband_hz = passband_hz_;
+  RenderImpulseResponse(weighted, medium_, ro, h.data());
+  FftwVector<Complex> spec(fft.spectrum_size());
+  fft.Forward(h.data(), spec.data());
+  for (int b = 0; b < fft.spectrum_size(); ++b) spec[b] *= l.drive[b];
+  fft.Inverse(spec.data(), h.data());
+  // record[j] = y[j - start_int + pre].
+  for (long j = 0; j < n; ++j) {
+    const long i = j - plan.start_int + pre_samples_;
+    if (i >= 0 && i < fft.size()) record.samples[j] = h[i];
+  }
+  return record;
+}
+
+Signal Propagator::RenderReceiver(int rx) const {
+  if (rx < 0 || rx >= num_receivers()) throw UpsimError("Propagator: receiver " + std::to_string(rx) + " out of range");
+  Signal record;
+  record.sample_rate_hz = options_.sample_rate_hz;
+  record.samples.assign(options_.n_samples, 0.0);
+  for (int tx = 0; tx < num_transmitters(); ++tx) {
+    const Signal one = RenderLink(rx, tx);
+    for (size_t i = 0; i < one.samples.size(); ++i) record.samples[i] += one.samples[i];
+  }
+  return record;
+}
+
+Signal Propagator::RoomResponse(int rx, int tx) const {
+  RenderOptions ro;
+  ro.sample_rate_hz = options_.sample_rate_hz;
+  ro.n_samples = options_.n_samples;
+  ro.passband_hz = passband_hz_;
+  return RenderImpulseResponse(link(rx, tx).images, medium_, ro);
+}
+
+}  // namespace upsim::acoustics

@@ -75,13 +75,16 @@ struct PropagationOptions {
   MediumOptions medium;
   double sample_rate_hz = 1e6;   // > 0
   int n_samples = 0;             // > 0: record length
-  double passband_hz = 0.0;      // accuracy band of rendering, 0: fs / 8 (see render.h)
+  // Accuracy band of rendering (see render.h). 0: fs / 8, raised to 1.2 x the highest
+  // transducer band edge of the scene when that is higher (at most 0.4 fs).
+  double passband_hz = 0.0;
 
   bool IsValid(std::string* error) const;
 };
 
-// Checks options, and that every emitter and sensor is strictly inside the room, has a valid
-// transducer, finite facing, an emission at the scene rate with finite samples.
+// Checks options, and that every emitter and sensor is strictly inside the room (not on a wall),
+// has a valid transducer whose HighestFrequencyHz() is below fs / 2, a finite facing, and (for
+// emitters) an emission at the scene rate with finite samples and start time.
 bool ValidatePropagation(const PropagationOptions& options, const std::vector<Emitter>& emitters,
                          const std::vector<Sensor>& sensors, std::string* error);
 
@@ -117,21 +120,26 @@ class Propagator {
  private:
   struct Link {
     std::vector<ImageSource> images;
-    std::vector<double> weights;
+    std::vector<double> weights;      // D_tx D_rx per image
+    std::vector<Complex> drive;       // scale * E(f) T_tx(f) T_rx(f) / fft_size, per bin
+    double scale = 1.0;
+  };
+  struct TxPlan {                     // per transmitter: its emission's place on the time axis
+    long start_int = 0;               // floor(start_s fs)
+    double start_frac = 0.0;          // start_s fs - start_int, in [0, 1)
+    int ir_samples = 0;               // rendered impulse-response length
+    std::unique_ptr<RealFft> fft;
   };
   const Link& link(int rx, int tx) const;
-  void AddLinkSpectrum(int rx, int tx, std::vector<Complex>* spectrum) const;
 
   PropagationOptions options_;
   std::vector<Emitter> emitters_;
   std::vector<Sensor> sensors_;
   Medium medium_;
-  std::vector<Link> links_;  // rx-major: links_[rx * num_transmitters + tx]
-  int fft_size_ = 0;
-  int pre_samples_ = 0;      // IR buffer offset: index i holds t = (i - pre_samples_) / fs
-  std::unique_ptr<RealFft> fft_;
-  std::vector<std::vector<Complex>> emission_spectra_;    // per tx, incl. T_tx and scale_tx
-  std::vector<std::vector<Complex>> sensor_responses_;    // per rx, T_rx and scale_rx
+  double passband_hz_ = 0.0;
+  int pre_samples_ = 0;               // IR buffer index i holds t = (i - pre) / fs after the emission start
+  std::vector<TxPlan> plans_;
+  std::vector<Link> links_;           // rx-major: links_[rx * num_transmitters + tx]
 };
 
 }  // namespace upsim::acoustics
