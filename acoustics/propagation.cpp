@@ -29,6 +29,26 @@ double Angle(const Vec3& facing, const Vec3& direction) {
   return std::acos(std::clamp(facing.dot(direction) / (nf * nd), -1.0, 1.0));
 }
 
+// Gauss-Chebyshev (second kind) nodes and weights for the unit-area semicircle
+// (2 / pi) sqrt(1 - x^2) on [-1, 1], scaled to half-width T: sum_i w_i exp(-j w x_i) reproduces
+// 2 J1(w) / w to ~1e-7 for w <= (n - 5) / 0.75. n = 1 (node 0, weight 1) when T = 0.
+void SemicircleNodes(double half_width_s, double f_max_hz, std::vector<double>* t, std::vector<double>* w) {
+  t->clear();
+  w->clear();
+  const double omega = kTwoPi * f_max_hz * half_width_s;
+  if (half_width_s <= 0.0 || omega < 1e-7) {
+    t->push_back(0.0);
+    w->push_back(1.0);
+    return;
+  }
+  const int n = std::min(96, static_cast<int>(std::ceil(0.75 * omega + 5.0)));
+  for (int i = 1; i <= n; ++i) {
+    const double a = kPi * i / (n + 1);
+    t->push_back(half_width_s * std::cos(a));
+    w->push_back(2.0 / (n + 1) * std::sin(a) * std::sin(a));
+  }
+}
+
 bool FiniteVec(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 
 }  // namespace
@@ -40,6 +60,11 @@ bool PropagationOptions::IsValid(std::string* error) const {
   std::ostringstream s;
   if (model != PropagationModel::kImageSource && model != PropagationModel::kDirect) {
     s << "propagation.model = " << static_cast<int>(model) << ": must be image_source or direct";
+    return Fail(error, s.str());
+  }
+  if (directivity != DirectivityEvaluation::kFrequencyDependent &&
+      directivity != DirectivityEvaluation::kCentreFrequency) {
+    s << "propagation.directivity = " << static_cast<int>(directivity) << ": must be frequency_dependent or centre_frequency";
     return Fail(error, s.str());
   }
   if (max_order < -1) {
@@ -169,18 +194,33 @@ Propagator::Propagator(const PropagationOptions& options, const std::vector<Emit
       const bool tx_omni = em.facing.norm() == 0.0 || em.transducer.directivity == Directivity::kOmni;
       const bool rx_omni = sensor.facing.norm() == 0.0 || sensor.transducer.directivity == Directivity::kOmni;
       const double f_tx = em.transducer.DirectivityFrequencyHz(), f_rx = sensor.transducer.DirectivityFrequencyHz();
-      l.weights.resize(l.images.size());
-      for (size_t k = 0; k < l.images.size(); ++k) {
+      const size_t k_count = l.images.size();
+      l.weights.assign(k_count, 1.0);
+      l.tx_half_width_s.assign(k_count, 0.0);
+      l.rx_half_width_s.assign(k_count, 0.0);
+      l.tx_scale.assign(k_count, 1.0);
+      l.rx_scale.assign(k_count, 1.0);
+      // Semicircle half-width and front/back scale of a piston seen at angle th.
+      auto piston = [&](const TransducerModel& m, double th, double* half_width, double* sc) {
+        const bool front = th <= kPi / 2;
+        *half_width = m.piston_radius_m * std::sin(front ? th : kPi - th) / c;
+        *sc = front ? 1.0 : m.back_gain;
+      };
+      for (size_t k = 0; k < k_count; ++k) {
         const ImageSource& im = l.images[k];
-        double w = 1.0;
         if (!tx_omni) {
           Vec3 dep = sensor.position_m - im.position_m;
           for (int a = 0; a < 3; ++a)
             if ((im.wall_hits[2 * a] + im.wall_hits[2 * a + 1]) % 2) dep[a] = -dep[a];
-          w *= em.transducer.DirectivityGain(Angle(em.facing, dep), f_tx);
+          const double th = Angle(em.facing, dep);
+          l.weights[k] *= em.transducer.DirectivityGain(th, f_tx);
+          piston(em.transducer, th, &l.tx_half_width_s[k], &l.tx_scale[k]);
         }
-        if (!rx_omni) w *= sensor.transducer.DirectivityGain(Angle(sensor.facing, im.position_m - sensor.position_m), f_rx);
-        l.weights[k] = w;
+        if (!rx_omni) {
+          const double ph = Angle(sensor.facing, im.position_m - sensor.position_m);
+          l.weights[k] *= sensor.transducer.DirectivityGain(ph, f_rx);
+          piston(sensor.transducer, ph, &l.rx_half_width_s[k], &l.rx_scale[k]);
+        }
       }
       // Levels.
       double scale = 1.0;
@@ -225,6 +265,26 @@ double Propagator::DirectDelay_s(int rx, int tx) const {
   return DirectDistance_m(rx, tx) / medium_.speed_of_sound_m_s();
 }
 
+void Propagator::ExpandDirectivity(const Link& l, double f_max_hz, std::vector<ImageSource>* out) {
+  std::vector<double> tt, tw, rt, rw;
+  out->reserve(l.images.size());
+  for (size_t k = 0; k < l.images.size(); ++k) {
+    const double s = l.tx_scale[k] * l.rx_scale[k];
+    if (s == 0.0) continue;
+    SemicircleNodes(l.tx_half_width_s[k], f_max_hz, &tt, &tw);
+    SemicircleNodes(l.rx_half_width_s[k], f_max_hz, &rt, &rw);
+    const ImageSource& im = l.images[k];
+    for (size_t i = 0; i < tt.size(); ++i) {
+      for (size_t j = 0; j < rt.size(); ++j) {
+        ImageSource sub = im;
+        sub.delay_s = im.delay_s + tt[i] + rt[j];
+        sub.gain = im.gain * s * tw[i] * rw[j];
+        out->push_back(sub);
+      }
+    }
+  }
+}
+
 Signal Propagator::RenderLink(int rx, int tx) const {
   const Link& l = link(rx, tx);
   const TxPlan& plan = plans_[tx];
@@ -237,11 +297,15 @@ Signal Propagator::RenderLink(int rx, int tx) const {
   if (l.images.empty() || emitters_[tx].emission.samples.empty()) return record;
 
   std::vector<ImageSource> weighted;
-  weighted.reserve(l.images.size());
-  for (size_t k = 0; k < l.images.size(); ++k) {
-    if (l.weights[k] == 0.0) continue;
-    weighted.push_back(l.images[k]);
-    weighted.back().gain *= l.weights[k];
+  if (options_.directivity == DirectivityEvaluation::kCentreFrequency) {
+    weighted.reserve(l.images.size());
+    for (size_t k = 0; k < l.images.size(); ++k) {
+      if (l.weights[k] == 0.0) continue;
+      weighted.push_back(l.images[k]);
+      weighted.back().gain *= l.weights[k];
+    }
+  } else {
+    ExpandDirectivity(l, passband_hz_, &weighted);
   }
   const RealFft& fft = *plan.fft;
   FftwVector<double> h(fft.size(), 0.0);

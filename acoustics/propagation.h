@@ -15,12 +15,18 @@
 // (departure tx -> rx, arrival rx -> tx).
 // A zero `facing` vector means omnidirectional whatever the model says.
 //
-// Directivity is evaluated PER IMAGE, at ONE frequency per transducer:
-// TransducerModel::DirectivityFrequencyHz() (the centre frequency of a resonant part, the
-// geometric centre of a wideband one). This narrowband approximation is exact on axis and for
-// omni parts; for a piston it is a scalar per image rather than a filter (the spread of the
-// pattern across a 35-45 kHz band off axis is not modelled). The band responses T are exact
-// (applied in the frequency domain on the whole record).
+// Directivity is evaluated PER IMAGE at its departure and arrival angles, and by default
+// FREQUENCY-DEPENDENTLY (DirectivityEvaluation::kFrequencyDependent): the far field of a
+// baffled piston at angle th is the convolution with a semicircle of half-width
+// T = a sin(th) / c, whose spectrum is exactly 2 J1(k a sin th) / (k a sin th). Each image is
+// rendered as a cluster of sub-arrivals at tau_k + T x_i with Gauss-Chebyshev (second kind)
+// weights, n = ceil(0.75 w + 5) nodes for w = 2 pi f_max T (f_max = the rendering passband),
+// which reproduces the pattern to ~1e-7 at every frequency of the passband (tested against
+// the analytic sum). Both ends directional: n_tx x n_rx sub-arrivals per image.
+// kCentreFrequency instead multiplies each image by the scalar D_tx(th_k, f_tx) D_rx(ph_k, f_rx)
+// at TransducerModel::DirectivityFrequencyHz() (cheaper; exact on axis and for omni parts);
+// DirectivityWeights() always returns those scalars. The band responses T are exact (applied
+// in the frequency domain on the whole record).
 //
 // Units and levels:
 //   * Without a source level the emission is a source strength in pascal-metres (the record
@@ -63,6 +69,11 @@ struct Sensor {
   TransducerModel transducer = IdealTransducer();
 };
 
+enum class DirectivityEvaluation {
+  kFrequencyDependent,  // per image, exact pattern at every frequency (see above)
+  kCentreFrequency,     // per image, one scalar at each transducer's DirectivityFrequencyHz()
+};
+
 enum class PropagationModel {
   kImageSource,  // every image up to max_order arriving within the record
   kDirect,       // the direct path only (free field)
@@ -72,6 +83,7 @@ struct PropagationOptions {
   ShoeboxRoom room;
   PropagationModel model = PropagationModel::kImageSource;
   int max_order = -1;            // -1: every image arriving within the record; else >= 0
+  DirectivityEvaluation directivity = DirectivityEvaluation::kFrequencyDependent;
   MediumOptions medium;
   double sample_rate_hz = 1e6;   // > 0
   int n_samples = 0;             // > 0: record length
@@ -120,7 +132,10 @@ class Propagator {
  private:
   struct Link {
     std::vector<ImageSource> images;
-    std::vector<double> weights;      // D_tx D_rx per image
+    std::vector<double> weights;      // D_tx D_rx per image at the directivity frequencies
+    // Frequency-dependent directivity per image: semicircle half-widths T (s) and scales
+    // (1 in front, back_gain behind); T = 0 and scale 1 for omni ends.
+    std::vector<double> tx_half_width_s, tx_scale, rx_half_width_s, rx_scale;
     std::vector<Complex> drive;       // scale * E(f) T_tx(f) T_rx(f) / fft_size, per bin
     double scale = 1.0;
   };
@@ -131,6 +146,8 @@ class Propagator {
     std::unique_ptr<RealFft> fft;
   };
   const Link& link(int rx, int tx) const;
+  // Images of a link as sub-arrivals carrying the frequency-dependent piston patterns.
+  static void ExpandDirectivity(const Link& l, double f_max_hz, std::vector<ImageSource>* out);
 
   PropagationOptions options_;
   std::vector<Emitter> emitters_;

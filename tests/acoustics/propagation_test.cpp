@@ -4,6 +4,8 @@
 #include <cmath>
 #include <thread>
 
+#include "engine/core/fft.h"
+
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 
@@ -230,6 +232,58 @@ TEST_CASE("Directivity: departure and arrival angles per image") {
   CHECK(t.DirectivityWeights(0, 0)[0] == Approx(m.DirectivityGain(kPi / 6, 40e3)));
 }
 
+TEST_CASE("Frequency-dependent directivity: record spectrum = sum g_k D_tx(th_k, f) D_rx(ph_k, f) e^(-j 2 pi f tau_k)") {
+  TransducerModel piston = IdealTransducer();
+  piston.name = "piston";
+  piston.directivity = Directivity::kPiston;
+  piston.piston_radius_m = 0.0047;
+  piston.back_gain = 0.3;
+  Emitter e;
+  e.position_m = Vec3(1, 1, 1);
+  e.facing = Vec3(0.3, 0.2, 1);
+  e.transducer = piston;
+  e.emission.sample_rate_hz = kFs;
+  e.emission.samples = {1.0};  // a unit sample at t = 0: the record is the link's response
+  Sensor r;
+  r.position_m = Vec3(3, 2.5, 2.2);
+  r.facing = Vec3(-1, -0.7, -0.4);
+  r.transducer = piston;
+  auto o = Options(PropagationModel::kImageSource, false, 40000);
+  o.max_order = 2;
+  const Propagator p(o, {e}, {r});
+  const Signal rec = p.RenderReceiver(0);
+  const auto& images = p.Images(0, 0);
+  REQUIRE(images.size() == 25u);
+  TransducerModel m = piston;
+  m.speed_of_sound_m_s = p.medium().speed_of_sound_m_s();
+  const int n = o.n_samples;
+  RealFft fft(n);
+  std::vector<Complex> spec(fft.spectrum_size());
+  fft.Forward(rec.samples.data(), spec.data());
+  double num = 0, den = 0;
+  for (int b = 0; b * kFs / n <= kFs / 8; ++b) {
+    const double f = b * kFs / n;
+    Complex ref = 0;
+    for (const auto& im : images) {
+      Vec3 dep = r.position_m - im.position_m;
+      for (int a = 0; a < 3; ++a)
+        if ((im.wall_hits[2 * a] + im.wall_hits[2 * a + 1]) % 2) dep[a] = -dep[a];
+      const double th = std::acos(dep.normalized().dot(e.facing.normalized()));
+      const double ph = std::acos((im.position_m - r.position_m).normalized().dot(r.facing.normalized()));
+      ref += im.gain * m.DirectivityGain(th, f) * m.DirectivityGain(ph, f) * std::polar(1.0, -kTwoPi * f * im.delay_s);
+    }
+    num += std::norm(spec[b] - ref);
+    den += std::norm(ref);
+  }
+  const double err = std::sqrt(num / den);
+  INFO("relative L2 error " << err);
+  CHECK(err < 1e-5);
+  // The centre-frequency approximation differs (it is a scalar per image), by design.
+  o.directivity = DirectivityEvaluation::kCentreFrequency;
+  const Signal approx = Propagator(o, {e}, {r}).RenderReceiver(0);
+  CHECK(RelativeError(approx.samples, rec.samples) > 1e-3);
+}
+
 TEST_CASE("Levels: source level at 0.3 m and sensitivity give volts; amplitude falls as 1 / d") {
   TransducerModel tx = IdealTransducer();
   tx.name = "tx";
@@ -312,6 +366,7 @@ TEST_CASE("Invalid propagation set-ups are refused") {
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.max_order = -3; }));
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.model = static_cast<PropagationModel>(4); }));
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.passband_hz = 0.5e6; }));
+  CHECK(refused([](PropagationOptions& o, E&, S&) { o.directivity = static_cast<DirectivityEvaluation>(3); }));
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.room.size_m.x() = -1; }));
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.room.reflection[2] = 1.5; }));
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.medium.relative_humidity_pct = 120; }));
