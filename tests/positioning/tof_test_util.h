@@ -1,0 +1,63 @@
+// Synthetic signals for the TOF tests: chirps, frequency-hopping bursts, exact fractional delays
+// (frequency-domain), seeded white noise. Truths come from construction, not from the code under
+// test.
+#pragma once
+
+#include <cmath>
+#include <complex>
+#include <vector>
+
+#include "engine/core/fft.h"
+#include "engine/core/rng.h"
+#include "engine/core/signal.h"
+#include "engine/core/units.h"
+
+namespace upsim::tof_test {
+
+// Linear chirp f1 -> f2 over duration_s, sine phase (starts at 0), with raised-cosine edges of
+// edge_s (0: hard gate).
+inline std::vector<double> Chirp(double f1, double f2, double duration_s, double fs, double edge_s = 50e-6) {
+  const int n = static_cast<int>(std::lround(duration_s * fs));
+  const int ne = static_cast<int>(std::lround(edge_s * fs));
+  std::vector<double> s(n);
+  for (int i = 0; i < n; ++i) {
+    const double t = i / fs;
+    double w = 1.0;
+    if (ne > 0 && i < ne) w = 0.5 - 0.5 * std::cos(kPi * i / ne);
+    if (ne > 0 && i >= n - ne) w = 0.5 - 0.5 * std::cos(kPi * (n - 1 - i) / ne);
+    s[i] = w * std::sin(kTwoPi * (f1 * t + 0.5 * (f2 - f1) / duration_s * t * t));
+  }
+  return s;
+}
+
+// x delayed by delay_samples (any real), as n_out samples: exact band-limited delay of the
+// zero-padded x by multiplication with exp(-j w d) (the Nyquist bin is dropped).
+inline std::vector<double> Delay(const std::vector<double>& x, double delay_samples, int n_out) {
+  const int n = NextFastFftSize(2 * (n_out + static_cast<int>(x.size())));
+  RealFft fft(n);
+  std::vector<Complex> s = fft.Forward(x);
+  for (int k = 0; k < static_cast<int>(s.size()); ++k)
+    s[k] *= std::polar(1.0, -kTwoPi * k * delay_samples / n);
+  if (n % 2 == 0) s.back() = 0.0;
+  std::vector<double> y = fft.InverseScaled(s);
+  y.resize(n_out);
+  return y;
+}
+
+inline void AddNoise(std::vector<double>* x, double sigma, std::uint64_t trial, std::uint64_t sub = 0) {
+  RngKey key;
+  key.seed = 20261213;
+  key.trial = trial;
+  key.purpose = RngPurpose::kTest;
+  key.sub = sub;
+  RngStream rng(key);
+  for (double& v : *x) v += sigma * rng.Normal();
+}
+
+inline double Energy(const std::vector<double>& x) {
+  double e = 0.0;
+  for (double v : x) e += v * v;
+  return e;
+}
+
+}  // namespace upsim::tof_test
