@@ -15,7 +15,7 @@
 //        X_m = sum_{n=0}^{L_m-1} x[a_m + n] e^{-j w_m n},  Y_m(l) = sum_n y[l + a_m + n] e^{-j w_m n}
 //      give the cross-spectral density G_m(l) = X_m conj(Y_m(l)) (eq. 7) and the phase shift
 //      phi_m(l) = arg G_m(l) in (-pi, pi] (eq. 9): the residual delay of y behind x shifted by l
-//      is dtau_m(l) = phi_m / w_m seconds... in samples phi_m / w_m (eq. 12, in time not range).
+//      is dtau_m(l) = phi_m / w_m samples (eq. 12, kept as time instead of range).
 //      Y_m(l) for all l comes from one running (prefix) sum of y[n] e^{-j w_m n} per hop:
 //      O(W + L_m) per hop, no transform.
 //   3. dtau(l) = mean_m dtau_m(l) (eq. 13) and V(l) = mean_m (dtau(l) - dtau_m(l))^2 (eq. 14).

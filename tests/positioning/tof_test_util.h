@@ -61,3 +61,37 @@ inline double Energy(const std::vector<double>& x) {
 }
 
 }  // namespace upsim::tof_test
+
+namespace upsim::tof_test {
+
+struct Hop {
+  double start_s, duration_s, frequency_hz;
+};
+
+// Saad 2011's FHSS: 16 hops of 2.2 ms in 28-36 kHz at 460 Hz spacing (slot i at 28 kHz + 460 i),
+// in a fixed pseudo-random order; each hop a sine burst with raised-cosine edges of edge_s.
+inline std::vector<Hop> SaadHops() {
+  const int order[16] = {3, 11, 6, 0, 14, 9, 1, 12, 5, 15, 8, 2, 10, 7, 13, 4};
+  std::vector<Hop> hops;
+  for (int i = 0; i < 16; ++i) hops.push_back({i * 2.2e-3, 2.2e-3, 28e3 + 460.0 * order[i]});
+  return hops;
+}
+
+inline std::vector<double> Fhss(const std::vector<Hop>& hops, double fs, double edge_s = 0.1e-3) {
+  const double total = hops.back().start_s + hops.back().duration_s;
+  const int n = static_cast<int>(std::ceil(total * fs - 1e-9));
+  std::vector<double> s(n, 0.0);
+  for (const Hop& h : hops) {
+    for (int i = 0; i < n; ++i) {
+      const double t = i / fs - h.start_s;
+      if (t < 0 || t >= h.duration_s) continue;
+      double w = 1.0;
+      if (t < edge_s) w = 0.5 - 0.5 * std::cos(kPi * t / edge_s);
+      if (h.duration_s - t < edge_s) w = 0.5 - 0.5 * std::cos(kPi * (h.duration_s - t) / edge_s);
+      s[i] += w * std::sin(kTwoPi * h.frequency_hz * t);
+    }
+  }
+  return s;
+}
+
+}  // namespace upsim::tof_test
