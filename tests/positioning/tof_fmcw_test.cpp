@@ -1,0 +1,116 @@
+// fmcw (Laureti 2022): the standard scheme loses resolution below delta_t = 1/B, the modified
+// scheme with t0 >= 1/B does not (section 3.4); the T/2 range limit; refusals.
+#include "positioning/tof_fmcw.h"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+
+#include "tof_test_util.h"
+
+using namespace upsim;
+using namespace upsim::positioning;
+using namespace upsim::tof_test;
+
+namespace {
+
+// Laureti's set-up: 37.5-42.5 kHz (B = 5 kHz, 1/B = 0.2 ms), T = 4 ms, two periods, 500 kHz.
+constexpr double kFs = 500e3;
+constexpr double kT = 4e-3;
+constexpr int kRecord = 5000;  // 10 ms
+
+Signal Periodic(int periods) {
+  const std::vector<double> one = Chirp(37.5e3, 42.5e3, kT, kFs, 0.0);
+  Signal s{kFs, 0.0, std::vector<double>(one.size() * periods)};
+  for (std::size_t i = 0; i < s.samples.size(); ++i) s.samples[i] = one[i % one.size()];
+  return s;
+}
+
+FmcwOptions Laureti() {
+  FmcwOptions o;
+  o.zero_pad_factor = 8;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("plain FMCW loses resolution below 1/B, the modified scheme (t0 = 1/B) does not") {
+  const Signal ref = Periodic(2);
+  FmcwOptions plain = Laureti(), modified = Laureti();
+  modified.reference_shift_s = 0.2e-3;  // t0 = 1/B
+  const FmcwTofEstimator a(ref, plain, kRecord, kFs), b(ref, modified, kRecord, kFs);
+  double worst_plain = 0, worst_mod = 0, worst_plain_rel = 0;
+  for (double dt = 0.01e-3; dt < 0.2e-3; dt += 0.03e-3) {  // all below 1/B = 0.2 ms
+    const Signal rec{kFs, 0.0, Delay(ref.samples, dt * kFs, kRecord)};
+    const TofEstimate ea = a.Estimate(rec), eb = b.Estimate(rec);
+    REQUIRE(ea.status == TofStatus::kOk);
+    REQUIRE(eb.status == TofStatus::kOk);
+    std::printf("fmcw delta_t %.3f ms: plain %.4f ms (err %+6.1f us), modified %.4f ms (err %+6.1f us)\n", dt * 1e3,
+                ea.tof_s * 1e3, (ea.tof_s - dt) * 1e6, eb.tof_s * 1e3, (eb.tof_s - dt) * 1e6);
+    worst_plain = std::max(worst_plain, std::abs(ea.tof_s - dt));
+    worst_plain_rel = std::max(worst_plain_rel, std::abs(ea.tof_s - dt) / dt);
+    worst_mod = std::max(worst_mod, std::abs(eb.tof_s - dt));
+  }
+  // Plain: errors as large as the delays themselves (the beat does not complete a cycle in T,
+  // its energy sits at DC); modified: the beat completes a cycle and the error stays small.
+  CHECK(worst_plain > 50e-6);
+  CHECK(worst_plain_rel >= 0.5);
+  CHECK(worst_mod < 25e-6);  // 1/8 of 1/B
+  CHECK(worst_mod < worst_plain / 3);
+}
+
+TEST_CASE("fmcw reports delays beyond T/2 as out of range") {
+  const Signal ref = Periodic(2);
+  const FmcwTofEstimator a(ref, Laureti(), kRecord, kFs);
+  for (double dt : {0.6e-3, 1.0e-3}) {
+    const TofEstimate e = a.Estimate(Signal{kFs, 0.0, Delay(ref.samples, dt * kFs, kRecord)});
+    CHECK(e.status == TofStatus::kOk);
+    CHECK(std::abs(e.tof_s - dt) < 30e-6);  // single-period DFT + parabola: tens of us (Laureti's Fig. 5: 50-130 us)
+  }
+  for (double dt : {2.2e-3, 2.6e-3, 3.0e-3}) {
+    const TofEstimate e = a.Estimate(Signal{kFs, 0.0, Delay(ref.samples, dt * kFs, kRecord)});
+    INFO("delta_t " << dt);
+    CHECK(e.status == TofStatus::kOutOfRange);
+  }
+}
+
+TEST_CASE("fmcw refuses non-periodic emissions and bad options; bad records get a status") {
+  std::string err;
+  const Signal ref = Periodic(2);
+  FmcwOptions o = Laureti();
+  CHECK(FmcwTofEstimator::IsValidSetup(ref, o, kRecord, kFs, &err));
+  FmcwOptions one = o;
+  one.n_periods = 1;
+  CHECK_FALSE(one.IsValid(&err));
+  CHECK_FALSE(FmcwTofEstimator::IsValidSetup(Periodic(1), o, kRecord, kFs, &err));  // one period only
+  Signal broken = ref;
+  for (int i = 2000; i < 2100; ++i) broken.samples[i] = 0.0;  // the periods differ
+  CHECK_FALSE(FmcwTofEstimator::IsValidSetup(broken, o, kRecord, kFs, &err));
+  FmcwOptions frac = o;
+  frac.period_s = 4.0001e-3;  // not a whole number of samples
+  CHECK_FALSE(FmcwTofEstimator::IsValidSetup(ref, frac, kRecord, kFs, &err));
+  FmcwOptions flat = o;
+  flat.f_stop_hz = flat.f_start_hz;
+  CHECK_FALSE(flat.IsValid(&err));
+  FmcwOptions shift = o;
+  shift.reference_shift_s = 2.5e-3;
+  CHECK_FALSE(shift.IsValid(&err));
+  FmcwOptions ref_bl = o;
+  ref_bl.refine = TofRefine::kBandLimited;
+  CHECK_FALSE(ref_bl.IsValid(&err));
+  FmcwOptions odd = o;
+  odd.lowpass_order = 3;
+  CHECK_FALSE(odd.IsValid(&err));
+  CHECK_FALSE(FmcwTofEstimator::IsValidSetup(ref, o, 3000, kFs, &err));  // record shorter than the emission
+
+  const FmcwTofEstimator a(ref, o, kRecord, kFs);
+  Signal rec{kFs, 0.0, Delay(ref.samples, 300.0, kRecord)};
+  CHECK(a.Estimate(rec).status == TofStatus::kOk);
+  Signal off_grid = rec;
+  off_grid.start_s = 0.3 / kFs;  // not on the reference's sampling grid
+  CHECK(a.Estimate(off_grid).status == TofStatus::kInvalidInput);
+  rec.samples[7] = std::nan("");
+  CHECK(a.Estimate(rec).status == TofStatus::kInvalidInput);
+  CHECK(a.Estimate(Signal{kFs, 0.0, std::vector<double>(kRecord, 0.0)}).status == TofStatus::kInvalidInput);
+  CHECK(a.Estimate(Signal{kFs, 0.0, std::vector<double>(10, 1.0)}).status == TofStatus::kInvalidInput);
+}
