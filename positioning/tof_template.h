@@ -9,7 +9,9 @@
 //   * pulse-pulse: the lag d_p of the maximum of xcorr(s_i, s_a) within +-max_jitter_s of 0:
 //     how much the record's time axis is shifted against the template's (acquisition timing
 //     jitter, trigger latency);
-//   * echo-echo: the lag d_e of the maximum of xcorr(s_i, s_b) within d_p +- max_tof_change_s;
+//   * echo-echo: the lag d_e of the maximum of xcorr(s_i, s_b) within d_p +- max_tof_change_s,
+//     and never with the echo window starting before the found pulse window ends (so the
+//     strong feedthrough is not taken for the echo);
 //   * TOF_i = TOF_0 + (d_e - d_p).
 // So every TOF is an increment against the one template (TOF_i - TOF_0 = d_e - d_p, Table 1's
 // "d_1 / v = TOF_1 - TOF_0"), and the jitter common to pulse and echo cancels. Pullano's
