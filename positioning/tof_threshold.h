@@ -14,6 +14,10 @@
 // rising edge, some time after the arrival of the reference's sample 0 (the rise time of the
 // pulse to the level): TOF = crossing time - reference.start_s - delay_compensation_s, with
 // delay_compensation_s to be calibrated by the user (0 by default: the raw, biased crossing).
+// The band-limited envelope is non-causal (the band edge and the Hilbert transform spread every
+// arrival both ways): with band_loss 1e-4 it leads a burst by about 1 % of its peak some
+// 1 / (band width) before the arrival, so a level near the noise floor can fire up to that much
+// early; the rectified detector is causal.
 // quality: max of d in the window / level (>= 1 when a crossing exists).
 // Status: kNoPeak when d never reaches the level in the window; kOutOfRange when the window
 // holds no sample of the record; kInvalidInput for bad records (see tof_estimator.h).
