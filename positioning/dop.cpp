@@ -24,7 +24,7 @@ bool ComputeGeometryMatrix(const std::vector<Vec3>& anchors_m, const Vec3& posit
   // Symmetric positive semi-definite: the eigenvalues give the conditioning directly.
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(info);
   const Vec3 ev = eig.eigenvalues();  // ascending
-  if (!(ev[2] > 0) || !(ev[0] > 1e-12 * ev[2])) return false;
+  if (!(ev[2] > 0) || !(ev[0] > 1e-10 * ev[2])) return false;
   *q = eig.eigenvectors() * ev.cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
   return true;
 }

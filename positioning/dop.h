@@ -30,7 +30,8 @@ struct Dop {
 
 // The geometry matrix Q = (H^T W H)^-1 (see above). Returns false, and leaves *q untouched, when the
 // sizes disagree (weights must be empty or one per anchor), a weight is negative or not finite, the
-// position coincides with an anchor, or H^T W H is singular (reciprocal condition number below 1e-12).
+// position coincides with an anchor, or H^T W H is singular (smallest / largest eigenvalue below 1e-10,
+// i.e. a DOP above ~1e5).
 bool ComputeGeometryMatrix(const std::vector<Vec3>& anchors_m, const Vec3& position_m,
                            const std::vector<double>& weights, Eigen::Matrix3d* q);
 

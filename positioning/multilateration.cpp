@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "engine/core/errors.h"
 #include "positioning/trilateration_internal.h"
@@ -49,6 +50,156 @@ struct Candidate {
   double b;   // c * (emission time - reference time), m
 };
 
+struct TdoaStart {
+  bool ok = false;
+  bool singular = false;  // the differenced system lost more rank than the geometry allows
+  Candidate start;        // x in the local frame
+  bool ambiguous = false, fallback = false;
+  std::string note;
+  Vec3 other_local = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+};
+
+// Closed-form start from the anchors in the local (u1, u2, n) frame and rho_i = c (t_i - t_ref), skipping
+// anchor `skip` (-1 = none); see the header comment for the algebra.
+TdoaStart ClosedFormTdoa(const std::vector<Vec3>& local_all, const std::vector<double>& rho_all,
+                         const internal::AnchorGeometry& geo, const MultilaterationOptions& options, int skip) {
+  TdoaStart out;
+  const bool coplanar = geo.layout == internal::AnchorLayout::kCoplanar;
+  std::vector<Vec3> local;
+  std::vector<double> rho;
+  for (std::size_t i = 0; i < local_all.size(); ++i) {
+    if (static_cast<int>(i) == skip) continue;
+    local.push_back(local_all[i]);
+    rho.push_back(rho_all[i]);
+  }
+  const int n = static_cast<int>(local.size());
+  double mean_rho = 0.0, mean_rho2 = 0.0, mean_a2 = 0.0;
+  Vec3 mean_a = Vec3::Zero();
+  for (int i = 0; i < n; ++i) {
+    mean_rho += rho[i] / n;
+    mean_rho2 += rho[i] * rho[i] / n;
+    mean_a2 += local[i].squaredNorm() / n;
+    mean_a += local[i] / n;
+  }
+  // Mean equation: |xi|^2 - 2 mean_a.xi - b^2 + 2 mean_rho b + mean|a|^2 - mean rho^2 = 0.
+  const int m = coplanar ? 3 : 4;  // unknowns of the differenced system: (xi_1, xi_2, [xi_3,] b)
+  Eigen::MatrixXd a(n, m);
+  Eigen::VectorXd g(n);
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < m - 1; ++k) a(i, k) = -2.0 * (local[i][k] - mean_a[k]);
+    a(i, m - 1) = 2.0 * (rho[i] - mean_rho);
+    g[i] = (rho[i] * rho[i] - mean_rho2) - (local[i].squaredNorm() - mean_a2);
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeFullV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  int rank = 0;
+  for (int k = 0; k < m; ++k) rank += sv[k] > 1e-9 * sv[0] ? 1 : 0;
+  svd.setThreshold(1e-9);
+  const Eigen::VectorXd y0 = svd.solve(g);  // minimum-norm least squares
+  std::vector<Candidate> candidates;
+  if (coplanar) {
+    // (q, b) from the linear system, the height from the mean equation: two mirror roots +-h.
+    out.singular = rank < 3;
+    const Vec3 q(y0[0], y0[1], 0.0);
+    const double b = y0[2];
+    const double h2 = b * b - 2.0 * mean_rho * b - q.squaredNorm() + 2.0 * mean_a.dot(q) - mean_a2 + mean_rho2;
+    const double scale_m = geo.singular_values[0] / std::sqrt(static_cast<double>(local_all.size()));
+    const double h = h2 > 0 ? std::sqrt(h2) : 1e-6 * scale_m;
+    const Vec3 above(q.x(), q.y(), h), below(q.x(), q.y(), -h);
+    const internal::MirrorDecision d =
+        internal::ChooseMirror(geo.centroid + geo.basis * above, geo.centroid + geo.basis * below, options.mirror,
+                               options.bounds, options.bounds_tolerance_m);
+    out.start = {d.positive ? above : below, b};
+    out.other_local = d.positive ? below : above;
+    out.ambiguous = true;
+    out.fallback = d.fallback;
+    out.note = d.note;
+    out.ok = out.start.x.allFinite() && std::isfinite(b);
+    return out;
+  }
+  if (rank == 4) {
+    out.start = {y0.head<3>(), y0[3]};
+    out.note = "a single closed-form solution";
+    out.ok = out.start.x.allFinite() && std::isfinite(out.start.b);
+    return out;
+  }
+  out.singular = rank < 3;
+  // One-parameter family y0 + s v; the mean equation is quadratic in s.
+  const Eigen::Vector4d v = svd.matrixV().col(3);
+  const Vec3 x0 = y0.head<3>(), vx = v.head<3>();
+  const double b0 = y0[3], vb = v[3];
+  const double qa = vx.squaredNorm() - vb * vb;
+  const double qb = 2.0 * (x0.dot(vx) - mean_a.dot(vx) - b0 * vb + mean_rho * vb);
+  const double qc = x0.squaredNorm() - 2.0 * mean_a.dot(x0) - b0 * b0 + 2.0 * mean_rho * b0 + mean_a2 - mean_rho2;
+  std::vector<double> roots;
+  if (std::abs(qa) > 1e-12 * (std::abs(qb) + std::abs(qc) + 1.0)) {
+    const double disc = qb * qb - 4.0 * qa * qc;
+    if (disc >= 0) {
+      const double sq = std::sqrt(disc);
+      const double r1 = (-qb - std::copysign(sq, qb)) / (2.0 * qa);  // stable form
+      roots.push_back(r1);
+      if (r1 != 0.0) roots.push_back(qc / (qa * r1));
+    } else {
+      roots.push_back(-qb / (2.0 * qa));  // noise: the vertex
+    }
+  } else if (std::abs(qb) > 0) {
+    roots.push_back(-qc / qb);
+  } else {
+    roots.push_back(0.0);
+  }
+  for (double s : roots) candidates.push_back({x0 + s * vx, b0 + s * vb});
+  if (candidates.size() == 1) {
+    out.start = candidates[0];
+    out.note = "a single closed-form solution";
+    out.ok = out.start.x.allFinite() && std::isfinite(out.start.b);
+    return out;
+  }
+  // Causality: the emission precedes every arrival (rho_i - b = |x - a_i| >= 0, up to noise).
+  auto causal = [&](const Candidate& cd) {
+    double worst = 0.0;
+    for (int i = 0; i < n; ++i) worst = std::max(worst, cd.b - rho[i]);
+    return worst <= 1e-6 * (1.0 + geo.singular_values[0]);
+  };
+  const bool c0 = causal(candidates[0]), c1 = causal(candidates[1]);
+  std::size_t chosen = 0;
+  if (c0 != c1) {
+    chosen = c0 ? 0 : 1;
+    out.note = "two closed-form roots; kept the only one with the emission before every arrival";
+  } else {
+    out.ambiguous = true;
+    const Vec3 w0 = geo.centroid + geo.basis * candidates[0].x, w1 = geo.centroid + geo.basis * candidates[1].x;
+    const bool have_box = internal::HasVolume(options.bounds);
+    const bool in0 = have_box && internal::OutsideDistance(options.bounds, w0) <= options.bounds_tolerance_m;
+    const bool in1 = have_box && internal::OutsideDistance(options.bounds, w1) <= options.bounds_tolerance_m;
+    if (in0 != in1) {
+      chosen = in0 ? 0 : 1;
+      out.note = "two closed-form roots (4 anchors); kept the only one inside the bounds";
+    } else {
+      chosen = candidates[0].x.norm() <= candidates[1].x.norm() ? 0 : 1;
+      out.fallback = true;
+      out.note = "two closed-form roots (4 anchors), bounds do not decide; kept the one nearer the anchors";
+    }
+    out.other_local = candidates[1 - chosen].x;
+  }
+  out.start = candidates[chosen];
+  out.ok = out.start.x.allFinite() && std::isfinite(out.start.b);
+  return out;
+}
+
+// sum_i rho(e_i^2) at a local-frame candidate, for choosing between starts.
+double TdoaRobustCost(const std::vector<Vec3>& local, const std::vector<double>& rho,
+                      const MultilaterationOptions& options, const Candidate& cd) {
+  const internal::WeightedLoss loss(options.loss, options.loss_scale_m, 1.0);
+  double cost = 0.0;
+  for (std::size_t i = 0; i < local.size(); ++i) {
+    const double e = (cd.x - local[i]).norm() + cd.b - rho[i];
+    double r[3];
+    loss.Evaluate(e * e, r);
+    cost += r[0];
+  }
+  return cost;
+}
+
 }  // namespace
 
 MultilaterationSummary Multilaterate(const std::vector<Vec3>& anchors_m,
@@ -82,122 +233,34 @@ MultilaterationSummary Multilaterate(const std::vector<Vec3>& anchors_m,
   const double t_ref = *std::min_element(arrival_times_s.begin(), arrival_times_s.end());
   std::vector<double> rho(n);
   for (int i = 0; i < n; ++i) rho[i] = c * (arrival_times_s[i] - t_ref);
-  double mean_rho = 0.0, mean_rho2 = 0.0, mean_a2 = 0.0;
   std::vector<Vec3> local(n);  // anchors in the (u1, u2, n) frame at the centroid
   for (int i = 0; i < n; ++i) {
     local[i] = geo.basis.transpose() * (anchors_m[i] - geo.centroid);
     if (coplanar) local[i].z() = 0.0;
-    mean_rho += rho[i] / n;
-    mean_rho2 += rho[i] * rho[i] / n;
-    mean_a2 += local[i].squaredNorm() / n;
   }
-  auto to_world = [&](const Vec3& xi) -> Vec3 { return geo.centroid + geo.basis * xi; };
-  // Mean equation residual f(xi, b) = |xi|^2 - b^2 + 2 rho_mean b + mean|a|^2 - mean rho^2 (= 0 on solutions).
-
   MultilaterationSummary out;
-  std::vector<Candidate> candidates;
-  bool singular_start = false;
-  const int m = coplanar ? 3 : 4;  // unknowns of the differenced system: (xi_1, xi_2, [xi_3,] b)
-  Eigen::MatrixXd a(n, m);
-  Eigen::VectorXd g(n);
-  for (int i = 0; i < n; ++i) {
-    for (int k = 0; k < m - 1; ++k) a(i, k) = -2.0 * local[i][k];  // local mean is 0 by construction
-    a(i, m - 1) = 2.0 * (rho[i] - mean_rho);
-    g[i] = (rho[i] * rho[i] - mean_rho2) - (local[i].squaredNorm() - mean_a2);
-  }
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeFullV);
-  const Eigen::VectorXd sv = svd.singularValues();
-  const double rank_tol = 1e-9 * sv[0];
-  int rank = 0;
-  for (int k = 0; k < m; ++k) rank += sv[k] > rank_tol ? 1 : 0;
-  svd.setThreshold(1e-9);
-  const Eigen::VectorXd y0 = svd.solve(g);  // minimum-norm least squares
-  if (coplanar) {
-    // (q, b) from the linear system, the height from the mean equation: two mirror roots +-h.
-    if (rank < 3) singular_start = true;
-    Vec3 xi(y0[0], y0[1], 0.0);
-    const double b = y0[2];
-    const double h2 = b * b - 2.0 * mean_rho * b - xi.squaredNorm() - mean_a2 + mean_rho2;
-    const double scale_m = geo.singular_values[0] / std::sqrt(static_cast<double>(n));
-    const double h = h2 > 0 ? std::sqrt(h2) : 1e-6 * scale_m;
-    candidates.push_back({to_world(Vec3(xi.x(), xi.y(), h)), b});
-    candidates.push_back({to_world(Vec3(xi.x(), xi.y(), -h)), b});
-  } else if (rank == 4) {
-    candidates.push_back({to_world(y0.head<3>()), y0[3]});
-  } else {
-    if (rank < 3) singular_start = true;
-    // One-parameter family y0 + s v; the mean equation is quadratic in s.
-    const Eigen::Vector4d v = svd.matrixV().col(3);
-    const Vec3 x0 = y0.head<3>(), vx = v.head<3>();
-    const double b0 = y0[3], vb = v[3];
-    const double qa = vx.squaredNorm() - vb * vb;
-    const double qb = 2.0 * (x0.dot(vx) - b0 * vb + mean_rho * vb);
-    const double qc = x0.squaredNorm() - b0 * b0 + 2.0 * mean_rho * b0 + mean_a2 - mean_rho2;
-    std::vector<double> roots;
-    if (std::abs(qa) > 1e-12 * (std::abs(qb) + std::abs(qc) + 1.0)) {
-      const double disc = qb * qb - 4.0 * qa * qc;
-      if (disc >= 0) {
-        const double sq = std::sqrt(disc);
-        const double r1 = (-qb - std::copysign(sq, qb)) / (2.0 * qa);  // stable form
-        roots.push_back(r1);
-        if (r1 != 0.0) roots.push_back(qc / (qa * r1));
-      } else {
-        roots.push_back(-qb / (2.0 * qa));  // noise: the vertex
+  TdoaStart best = ClosedFormTdoa(local, rho, geo, options, -1);
+  const bool robust = options.loss != RobustLoss::kNone;
+  if (robust && n - 1 >= (coplanar ? 4 : 5)) {
+    // An outlier drags the all-arrivals start; the subset without it fits the others best under the loss.
+    double best_cost = TdoaRobustCost(local, rho, options, best.start);
+    for (int skip = 0; skip < n; ++skip) {
+      TdoaStart cand = ClosedFormTdoa(local, rho, geo, options, skip);
+      if (!cand.ok) continue;
+      const double cost = TdoaRobustCost(local, rho, options, cand.start);
+      if (cost < best_cost) {
+        best_cost = cost;
+        best = std::move(cand);
       }
-    } else if (std::abs(qb) > 0) {
-      roots.push_back(-qc / qb);
-    } else {
-      roots.push_back(0.0);
-    }
-    for (double s : roots) candidates.push_back({to_world(x0 + s * vx), b0 + s * vb});
-  }
-
-  // Causality: the emission precedes every arrival (rho_i - b = |x - a_i| >= 0, up to noise).
-  auto causality_violation = [&](const Candidate& cd) {
-    double worst = 0.0;
-    for (int i = 0; i < n; ++i) worst = std::max(worst, cd.b - rho[i]);
-    return worst;
-  };
-  std::size_t chosen = 0;
-  if (coplanar) {
-    const internal::MirrorDecision d = internal::ChooseMirror(candidates[0].x, candidates[1].x, options.mirror,
-                                                              options.bounds, options.bounds_tolerance_m);
-    chosen = d.positive ? 0 : 1;
-    out.mirror_ambiguous = true;
-    out.mirror_fallback = d.fallback;
-    out.mirror_note = d.note;
-  } else if (candidates.size() == 1) {
-    out.mirror_note = "a single closed-form solution";
-  } else {
-    std::vector<std::size_t> causal;
-    const double tol = 1e-6 * (1.0 + geo.singular_values[0]);
-    for (std::size_t k = 0; k < candidates.size(); ++k)
-      if (causality_violation(candidates[k]) <= tol) causal.push_back(k);
-    if (causal.size() == 1) {
-      chosen = causal[0];
-      out.mirror_note = "two closed-form roots; kept the only one with the emission before every arrival";
-    } else {
-      if (causal.empty()) {
-        causal = {0, 1};
-      }
-      out.mirror_ambiguous = true;
-      const std::size_t k0 = causal[0], k1 = causal[1];
-      const bool have_box = internal::HasVolume(options.bounds);
-      const bool in0 = have_box && internal::OutsideDistance(options.bounds, candidates[k0].x) <= options.bounds_tolerance_m;
-      const bool in1 = have_box && internal::OutsideDistance(options.bounds, candidates[k1].x) <= options.bounds_tolerance_m;
-      if (in0 != in1) {
-        chosen = in0 ? k0 : k1;
-        out.mirror_note = "two causal closed-form roots (4 anchors); kept the only one inside the bounds";
-      } else {
-        chosen = (candidates[k0].x - geo.centroid).norm() <= (candidates[k1].x - geo.centroid).norm() ? k0 : k1;
-        out.mirror_fallback = true;
-        out.mirror_note = "two causal closed-form roots (4 anchors), bounds do not decide; kept the one nearer "
-                          "the anchors";
-      }
-      out.mirror_position_m = candidates[chosen == k0 ? k1 : k0].x;
     }
   }
-  const Candidate start = candidates[chosen];
+  if (!best.ok) return Refused(SolveStatus::kSingular, "the closed-form start is not finite");
+  const bool singular_start = best.singular;
+  out.mirror_ambiguous = best.ambiguous;
+  out.mirror_fallback = best.fallback;
+  out.mirror_note = best.note;
+  out.mirror_position_m = geo.centroid + geo.basis * best.other_local;
+  const Candidate start{geo.centroid + geo.basis * best.start.x, best.start.b};
   if (!start.x.allFinite() || !std::isfinite(start.b))
     return Refused(SolveStatus::kSingular, "the closed-form start is not finite");
 
@@ -213,7 +276,6 @@ MultilaterationSummary Multilaterate(const std::vector<Vec3>& anchors_m,
   problem_options.enable_fast_removal = false;
   problem_options.disable_all_safety_checks = true;
   ceres::Problem problem(problem_options);
-  const bool robust = options.loss != RobustLoss::kNone;
   std::vector<ArrivalResidual> functors(n);
   std::vector<ArrivalCost> costs;
   std::vector<internal::WeightedLoss> losses;
@@ -269,10 +331,13 @@ MultilaterationSummary Multilaterate(const std::vector<Vec3>& anchors_m,
   const Eigen::Vector4d js = jsvd.singularValues();
   out.rcond = js[0] > 0 ? js[3] / js[0] : 0.0;
   if (singular_start || !(out.rcond >= options.singular_rcond)) {
-    if (out.status == SolveStatus::kOk) {
+    {  // the cause of a failure to converge too: report it first
       out.status = SolveStatus::kSingular;
-      out.message = "the Jacobian [u_i, 1] is singular (rcond " + std::to_string(out.rcond) +
-                    "): height along the anchor-plane normal and clock offset are confounded";
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.3g", out.rcond);
+      out.message = std::string("the Jacobian [u_i, 1] is singular (rcond ") + buf +
+                    "): a position direction and the clock offset are confounded (coplanar anchors with the "
+                    "source on their axis or far away, or a solution that ran off to the far field)";
     }
   }
   const Eigen::Matrix4d info_plain = jac.transpose() * jac;

@@ -139,6 +139,85 @@ struct RangeResidual {
 };
 using RangeCost = ceres::AutoDiffCostFunction<RangeResidual, 1, 3>;
 
+struct ClosedForm {
+  bool ok = false;
+  Vec3 start = Vec3::Zero();
+  internal::MirrorDecision mirror;
+};
+
+// Linear least-squares start from the sphere equations minus their weighted mean, skipping anchor `skip`
+// (-1 = none). Coplanar anchors: in-plane part linearly, the height from the mean equation, mirror choice.
+ClosedForm ClosedFormStart(const std::vector<Vec3>& anchors_m, const std::vector<double>& ranges_m,
+                           const std::vector<double>& weights, const internal::AnchorGeometry& geo,
+                           const TrilaterationOptions& options, int skip) {
+  ClosedForm cf;
+  const int n_all = static_cast<int>(anchors_m.size());
+  const int n = skip >= 0 ? n_all - 1 : n_all;
+  auto w_of = [&](int i) { return weights.empty() ? 1.0 : weights[i]; };
+  const bool coplanar = geo.layout == internal::AnchorLayout::kCoplanar;
+  const int dims = coplanar ? 2 : 3;
+  // Local coordinates (u1, u2, n) at the centroid; coplanar anchors use only the first two.
+  Eigen::MatrixXd a(n, dims);
+  Eigen::VectorXd g(n);
+  std::vector<Vec3> p;
+  std::vector<double> wv, r2;
+  p.reserve(n), wv.reserve(n), r2.reserve(n);
+  Vec3 mean_p = Vec3::Zero();
+  double mean_g = 0.0, w_sum = 0.0;
+  for (int i = 0; i < n_all; ++i) {
+    if (i == skip) continue;
+    Vec3 local = geo.basis.transpose() * (anchors_m[i] - geo.centroid);
+    if (coplanar) local.z() = 0.0;
+    p.push_back(local);
+    wv.push_back(w_of(i));
+    r2.push_back(ranges_m[i] * ranges_m[i]);
+    mean_p += wv.back() * local;
+    mean_g += wv.back() * (r2.back() - local.squaredNorm());
+    w_sum += wv.back();
+  }
+  mean_p /= w_sum;
+  mean_g /= w_sum;
+  for (int i = 0; i < n; ++i) {
+    const double sw = std::sqrt(wv[i]);
+    a.row(i) = -2.0 * sw * (p[i] - mean_p).head(dims).transpose();
+    g[i] = sw * ((r2[i] - p[i].squaredNorm()) - mean_g);
+  }
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+  if (qr.rank() < dims) return cf;  // a subset that is collinear (or coplanar in 3D)
+  const Eigen::VectorXd sol = qr.solve(g);
+  if (!coplanar) {
+    cf.start = geo.centroid + geo.basis * Vec3(sol[0], sol[1], sol[2]);
+    cf.ok = cf.start.allFinite();
+    return cf;
+  }
+  const Vec3 q(sol[0], sol[1], 0.0);
+  double h2 = 0.0;
+  for (int i = 0; i < n; ++i) h2 += wv[i] * (r2[i] - (q - p[i]).squaredNorm());
+  h2 /= w_sum;
+  // Spheres that do not meet (noise) give h2 < 0: start just off the plane so that the solver can move.
+  const double scale_m = geo.singular_values[0] / std::sqrt(static_cast<double>(n_all));
+  const double h = h2 > 0 ? std::sqrt(h2) : 1e-6 * scale_m;
+  const Vec3 above = geo.centroid + geo.basis * Vec3(q.x(), q.y(), h);
+  const Vec3 below = geo.centroid + geo.basis * Vec3(q.x(), q.y(), -h);
+  cf.mirror = internal::ChooseMirror(above, below, options.mirror, options.bounds, options.bounds_tolerance_m);
+  cf.start = cf.mirror.positive ? above : below;
+  cf.ok = cf.start.allFinite();
+  return cf;
+}
+
+// sum_i w_i rho(e_i^2) at x (twice the Ceres cost), for choosing between starts.
+double RobustCost(const std::vector<Vec3>& anchors_m, const std::vector<double>& ranges_m,
+                  const std::vector<double>& weights, const TrilaterationOptions& options, const Vec3& x) {
+  double cost = 0.0;
+  for (std::size_t i = 0; i < anchors_m.size(); ++i) {
+    const double e = (x - anchors_m[i]).norm() - ranges_m[i];
+    double rho[3];
+    internal::WeightedLoss(options.loss, options.loss_scale_m, weights.empty() ? 1.0 : weights[i]).Evaluate(e * e, rho);
+    cost += rho[0];
+  }
+  return cost;
+}
+
 TrilaterationSummary Refused(SolveStatus status, std::string message) {
   TrilaterationSummary s;
   s.status = status;
@@ -182,72 +261,35 @@ TrilaterationSummary Trilaterate(const std::vector<Vec3>& anchors_m, const std::
   const bool coplanar = geo.layout == AnchorLayout::kCoplanar;
 
   auto w_of = [&](int i) { return weights.empty() ? 1.0 : weights[i]; };
-  double w_sum = 0.0;
-  for (int i = 0; i < n; ++i) w_sum += w_of(i);
 
-  // --- Closed-form start: sphere equations minus their weighted mean, linear least squares. ---
+  // --- Closed-form start (all ranges; with a robust loss also every leave-one-out subset). ---
   TrilaterationSummary out;
-  Vec3 start;
-  const Eigen::Matrix3d& basis = geo.basis;
   const Vec3 normal = geo.normal();
-  if (!coplanar) {
-    // |x|^2 - 2 a_i.x + |a_i|^2 = r_i^2 (in the centroid frame for conditioning).
-    Eigen::MatrixX3d a(n, 3);
-    Eigen::VectorXd g(n);
-    Vec3 mean_a = Vec3::Zero();
-    double mean_g = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const Vec3 ai = anchors_m[i] - geo.centroid;
-      mean_a += w_of(i) * ai;
-      mean_g += w_of(i) * (ranges_m[i] * ranges_m[i] - ai.squaredNorm());
+  ClosedForm best = ClosedFormStart(anchors_m, ranges_m, weights, geo, options, -1);
+  if (!best.ok) return Refused(SolveStatus::kSingular, "the closed-form start is not finite");
+  const bool robust = options.loss != RobustLoss::kNone;
+  const int min_subset = coplanar ? 3 : 4;
+  if (robust && n - 1 >= min_subset + 1) {
+    // An outlier drags the all-ranges start; the subset without it fits the others best under the loss.
+    double best_cost = RobustCost(anchors_m, ranges_m, weights, options, best.start);
+    for (int skip = 0; skip < n; ++skip) {
+      const ClosedForm c = ClosedFormStart(anchors_m, ranges_m, weights, geo, options, skip);
+      if (!c.ok) continue;
+      const double cost = RobustCost(anchors_m, ranges_m, weights, options, c.start);
+      if (cost < best_cost) {
+        best_cost = cost;
+        best = c;
+      }
     }
-    mean_a /= w_sum;
-    mean_g /= w_sum;
-    for (int i = 0; i < n; ++i) {
-      const Vec3 ai = anchors_m[i] - geo.centroid;
-      const double sw = std::sqrt(w_of(i));
-      a.row(i) = -2.0 * sw * (ai - mean_a).transpose();
-      g[i] = sw * ((ranges_m[i] * ranges_m[i] - ai.squaredNorm()) - mean_g);
-    }
-    start = geo.centroid + a.colPivHouseholderQr().solve(g);
-    out.mirror_note = "anchors not coplanar: a single solution";
-  } else {
-    // In-plane coordinates p_i (2D) of the anchors; x = c + U q + n h.
-    Eigen::MatrixX2d a(n, 2);
-    Eigen::VectorXd g(n);
-    std::vector<Eigen::Vector2d> p(n);
-    Eigen::Vector2d mean_p = Eigen::Vector2d::Zero();
-    double mean_g = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const Vec3 local = basis.transpose() * (anchors_m[i] - geo.centroid);
-      p[i] = local.head<2>();
-      mean_p += w_of(i) * p[i];
-      mean_g += w_of(i) * (ranges_m[i] * ranges_m[i] - p[i].squaredNorm());
-    }
-    mean_p /= w_sum;
-    mean_g /= w_sum;
-    for (int i = 0; i < n; ++i) {
-      const double sw = std::sqrt(w_of(i));
-      a.row(i) = -2.0 * sw * (p[i] - mean_p).transpose();
-      g[i] = sw * ((ranges_m[i] * ranges_m[i] - p[i].squaredNorm()) - mean_g);
-    }
-    const Eigen::Vector2d q = a.colPivHouseholderQr().solve(g);
-    double h2 = 0.0;
-    for (int i = 0; i < n; ++i) h2 += w_of(i) * (ranges_m[i] * ranges_m[i] - (q - p[i]).squaredNorm());
-    h2 /= w_sum;
-    // Spheres that do not meet (noise) give h2 < 0: start just off the plane so that the solver can move.
-    const double scale_m = geo.singular_values[0] / std::sqrt(static_cast<double>(n));
-    const double h = h2 > 0 ? std::sqrt(h2) : 1e-6 * scale_m;
-    const Vec3 foot = geo.centroid + basis.col(0) * q[0] + basis.col(1) * q[1];
-    const Vec3 above = foot + h * normal, below = foot - h * normal;
-    const internal::MirrorDecision d =
-        internal::ChooseMirror(above, below, options.mirror, options.bounds, options.bounds_tolerance_m);
-    start = d.positive ? above : below;
-    out.mirror_ambiguous = true;
-    out.mirror_fallback = d.fallback;
-    out.mirror_note = d.note;
   }
-  if (!start.allFinite()) return Refused(SolveStatus::kSingular, "the closed-form start is not finite");
+  const Vec3 start = best.start;
+  if (coplanar) {
+    out.mirror_ambiguous = true;
+    out.mirror_fallback = best.mirror.fallback;
+    out.mirror_note = best.mirror.note;
+  } else {
+    out.mirror_note = "anchors not coplanar: a single solution";
+  }
 
   // --- Ceres refinement. ---
   double x[3] = {start.x(), start.y(), start.z()};
@@ -261,7 +303,6 @@ TrilaterationSummary Trilaterate(const std::vector<Vec3>& anchors_m, const std::
   problem_options.enable_fast_removal = false;
   problem_options.disable_all_safety_checks = true;
   ceres::Problem problem(problem_options);
-  const bool robust = options.loss != RobustLoss::kNone;
   std::vector<RangeResidual> functors(n);
   std::vector<RangeCost> costs;
   std::vector<internal::WeightedLoss> losses;
@@ -308,7 +349,8 @@ TrilaterationSummary Trilaterate(const std::vector<Vec3>& anchors_m, const std::
     out.pdop = dop.pdop, out.hdop = dop.hdop, out.vdop = dop.vdop;
   } else {
     out.pdop = out.hdop = out.vdop = std::numeric_limits<double>::infinity();
-    if (out.status == SolveStatus::kOk) {
+    // A singular geometry is the cause of a failure to converge too: report it first.
+    {
       out.status = SolveStatus::kSingular;
       out.message = "H^T W H is singular at the solution (position in the plane of coplanar anchors?)";
     }
@@ -334,7 +376,7 @@ TrilaterationSummary Trilaterate(const std::vector<Vec3>& anchors_m, const std::
     if (options.covariance_method == CovarianceMethod::kJacobian) {
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(info);
       const Vec3 ev = eig.eigenvalues();
-      if (ev[0] > 1e-12 * ev[2]) {
+      if (ev[0] > 1e-10 * ev[2]) {
         out.covariance_m2 = s2 * eig.eigenvectors() * ev.cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
       } else {
         out.status = SolveStatus::kSingular;
