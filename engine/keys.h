@@ -84,8 +84,9 @@ std::string PatternOfPath(const std::string& key_path, int* bad_segment = nullpt
 // Levenshtein distance (insertions, deletions, substitutions, each cost 1).
 int EditDistance(const std::string& a, const std::string& b);
 
-// The candidate closest to `word` by edit distance (ties: the first), or "" when even the closest
-// differs in more than max(2, |word| / 2) edits (a suggestion that far off does not help).
+// The candidate closest to `word` by edit distance (ties: the first; a candidate that starts with
+// `word` counts as one edit away), or "" when even the closest differs in more than
+// max(2, |word| / 2) edits (a suggestion that far off does not help).
 std::string ClosestWord(const std::string& word, const std::vector<std::string>& candidates);
 
 // The cross-key rules the loader enforces beside the table, one line each (for the reference).

@@ -42,9 +42,10 @@ struct SceneDocument {
   std::string path;  // as given (messages print it as is)
   std::string text;  // verbatim file content (recorded in the HDF5 file)
   YAML::Node root;   // parsed from text; sweep points replace nodes in a re-parsed copy
-  // Lines of key paths whose nodes were generated rather than parsed (sweep values given as
-  // {start, stop, count}): key path -> line of the sweep entry that produced them.
-  std::map<std::string, int> generated_lines;
+  // Set by ApplySweepPoint: overridden key path -> line of the sweep value that replaced it, so
+  // that an error in a swept value points at the sweep entry (values generated from
+  // {start, stop, count} have no line of their own).
+  std::map<std::string, int> override_lines;
 };
 
 // Reads and parses a file. False (with an error naming the file, and the parser's line) for a

@@ -36,6 +36,7 @@ namespace upsim::engine {
 struct SweepPoint {
   // (key path, value) in the order of the sweep's keys. The value nodes keep their file marks.
   std::vector<std::pair<std::string, YAML::Node>> overrides;
+  std::vector<int> lines;  // per override: the line of its value in the sweep (1-based)
   // "noise.snr_db = -10, room.reflection = 0.2": for messages, HDF5 attributes, progress lines.
   std::string Label() const;
 };
