@@ -57,15 +57,17 @@ Handle ScalarSpace() { return Check(H5Screate(H5S_SCALAR), CloseSpace, "H5Screat
 
 Handle SimpleSpace(const std::vector<hsize_t>& dims, const std::vector<hsize_t>* max_dims = nullptr) {
   if (dims.empty()) return ScalarSpace();
-  return Check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), max_dims ? max_dims->data() : nullptr),
-               CloseSpace, "H5Screate_simple");
+  return Check(
+      H5Screate_simple(static_cast<int>(dims.size()), dims.data(), max_dims ? max_dims->data() : nullptr),
+      CloseSpace, "H5Screate_simple");
 }
 
 std::vector<hsize_t> SpaceDims(hid_t space) {
   const int rank = H5Sget_simple_extent_ndims(space);
   if (rank < 0) Throw("H5Sget_simple_extent_ndims");
   std::vector<hsize_t> dims(rank);
-  if (rank > 0 && H5Sget_simple_extent_dims(space, dims.data(), nullptr) < 0) Throw("H5Sget_simple_extent_dims");
+  if (rank > 0 && H5Sget_simple_extent_dims(space, dims.data(), nullptr) < 0)
+    Throw("H5Sget_simple_extent_dims");
   return dims;
 }
 
@@ -199,10 +201,14 @@ bool DatasetOptions::IsValid(std::string* error) const {
 
 std::size_t TableColumn::size() const {
   switch (type) {
-    case ColumnType::kInt32: return i32.size();
-    case ColumnType::kInt64: return i64.size();
-    case ColumnType::kDouble: return f64.size();
-    case ColumnType::kString: return str.size();
+    case ColumnType::kInt32:
+      return i32.size();
+    case ColumnType::kInt64:
+      return i64.size();
+    case ColumnType::kDouble:
+      return f64.size();
+    case ColumnType::kString:
+      return str.size();
   }
   return 0;
 }
@@ -213,8 +219,8 @@ bool Table::IsValid(std::string* error) const {
     if (c.name.empty()) return Fail(error, "a table column has an empty name");
     if (!names.insert(c.name).second) return Fail(error, "table column '" + c.name + "' appears twice");
     if (c.size() != rows())
-      return Fail(error, "table column '" + c.name + "' has " + std::to_string(c.size()) + " rows, expected " +
-                             std::to_string(rows()));
+      return Fail(error, "table column '" + c.name + "' has " + std::to_string(c.size()) +
+                             " rows, expected " + std::to_string(rows()));
   }
   return true;
 }
@@ -251,14 +257,18 @@ std::vector<std::string> Location::AttributeNames() const {
 }
 
 AttributeKind Location::KindOfAttribute(const std::string& name) const {
-  Handle attribute = Check(H5Aopen(id(), name.c_str(), H5P_DEFAULT), CloseAttribute,
-                           "no attribute " + Path() + "@" + name);
+  Handle attribute =
+      Check(H5Aopen(id(), name.c_str(), H5P_DEFAULT), CloseAttribute, "no attribute " + Path() + "@" + name);
   Handle type = Check(H5Aget_type(attribute.get()), CloseType, "H5Aget_type");
   switch (H5Tget_class(type.get())) {
-    case H5T_INTEGER: return AttributeKind::kInteger;
-    case H5T_FLOAT: return AttributeKind::kFloat;
-    case H5T_STRING: return AttributeKind::kString;
-    default: return AttributeKind::kOther;
+    case H5T_INTEGER:
+      return AttributeKind::kInteger;
+    case H5T_FLOAT:
+      return AttributeKind::kFloat;
+    case H5T_STRING:
+      return AttributeKind::kString;
+    default:
+      return AttributeKind::kOther;
   }
 }
 
@@ -272,7 +282,9 @@ void WriteAttribute(Location& where, const std::string& name, hid_t file_type, h
   where.RemoveAttribute(name);
   Handle attribute = Check(H5Acreate2(where.id(), name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT),
                            CloseAttribute, "creating attribute " + where.Path() + "@" + name);
-  CheckStatus(H5Awrite(attribute.get(), mem_type, data), "writing attribute " + where.Path() + "@" + name);
+  const hssize_t n = H5Sget_simple_extent_npoints(space);
+  if (n > 0)
+    CheckStatus(H5Awrite(attribute.get(), mem_type, data), "writing attribute " + where.Path() + "@" + name);
 }
 }  // namespace
 
@@ -338,7 +350,8 @@ std::vector<T> ReadNumbers(const Location& where, const std::string& name, bool 
   if (cls != H5T_INTEGER && (integers_only || cls != H5T_FLOAT))
     throw UpsimError("HDF5: attribute " + what + " is not " + (integers_only ? "an integer" : "a number"));
   std::vector<T> values(a.count);
-  if (a.count > 0) CheckStatus(H5Aread(a.attribute.get(), TypeOf<T>::Memory(), values.data()), "reading " + what);
+  if (a.count > 0)
+    CheckStatus(H5Aread(a.attribute.get(), TypeOf<T>::Memory(), values.data()), "reading " + what);
   return values;
 }
 
@@ -346,8 +359,8 @@ template <typename T>
 T ReadScalar(const Location& where, const std::string& name, bool integers_only) {
   std::vector<T> values = ReadNumbers<T>(where, name, integers_only);
   if (values.size() != 1)
-    throw UpsimError("HDF5: attribute " + where.Path() + "@" + name + " holds " + std::to_string(values.size()) +
-                     " values, expected 1");
+    throw UpsimError("HDF5: attribute " + where.Path() + "@" + name + " holds " +
+                     std::to_string(values.size()) + " values, expected 1");
   return values.front();
 }
 }  // namespace
@@ -367,7 +380,8 @@ std::vector<std::string> Location::GetStrings(const std::string& name) const {
   OpenAttribute a = Open(*this, name);
   hid_t attribute = a.attribute.get();
   return ReadStrings(
-      a.type.get(), a.space.get(), a.count, [&](hid_t mem, void* buffer) { return H5Aread(attribute, mem, buffer); },
+      a.type.get(), a.space.get(), a.count,
+      [&](hid_t mem, void* buffer) { return H5Aread(attribute, mem, buffer); },
       "attribute " + Path() + "@" + name);
 }
 
@@ -408,7 +422,9 @@ herr_t CollectLink(hid_t, const char* name, const H5L_info_t*, void* data) {
 }
 }  // namespace
 
-bool Group::HasGroup(const std::string& name) const { return Has(name) && TypeOfChild(*this, name) == H5O_TYPE_GROUP; }
+bool Group::HasGroup(const std::string& name) const {
+  return Has(name) && TypeOfChild(*this, name) == H5O_TYPE_GROUP;
+}
 
 bool Group::HasDataset(const std::string& name) const {
   return Has(name) && TypeOfChild(*this, name) == H5O_TYPE_DATASET;
@@ -434,13 +450,14 @@ Group Group::CreateGroup(const std::string& name) {
 
 Group Group::OpenGroup(const std::string& name) const {
   if (!HasGroup(name)) throw UpsimError("HDF5: missing group " + Path() + "/" + name);
-  return Group(Check(H5Gopen2(id(), name.c_str(), H5P_DEFAULT), CloseGroup, "opening group " + Path() + "/" + name));
+  return Group(
+      Check(H5Gopen2(id(), name.c_str(), H5P_DEFAULT), CloseGroup, "opening group " + Path() + "/" + name));
 }
 
 Dataset Group::OpenDataset(const std::string& name) const {
   if (!HasDataset(name)) throw UpsimError("HDF5: missing dataset " + Path() + "/" + name);
-  return Dataset(
-      Check(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), CloseDataset, "opening dataset " + Path() + "/" + name));
+  return Dataset(Check(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), CloseDataset,
+                       "opening dataset " + Path() + "/" + name));
 }
 
 namespace {
@@ -494,8 +511,8 @@ Array<T> ReadArray(const Group& group, const std::string& name) {
 }
 }  // namespace
 
-Dataset Group::Write(const std::string& name, const std::vector<double>& data, const std::vector<std::size_t>& shape,
-                     const DatasetOptions& options) {
+Dataset Group::Write(const std::string& name, const std::vector<double>& data,
+                     const std::vector<std::size_t>& shape, const DatasetOptions& options) {
   return WriteArray(*this, name, data, shape, options);
 }
 Dataset Group::Write(const std::string& name, const std::vector<std::int32_t>& data,
@@ -507,18 +524,26 @@ Dataset Group::Write(const std::string& name, const std::vector<std::int64_t>& d
   return WriteArray(*this, name, data, shape, options);
 }
 Array<double> Group::ReadDoubles(const std::string& name) const { return ReadArray<double>(*this, name); }
-Array<std::int32_t> Group::ReadInt32(const std::string& name) const { return ReadArray<std::int32_t>(*this, name); }
-Array<std::int64_t> Group::ReadInt64(const std::string& name) const { return ReadArray<std::int64_t>(*this, name); }
+Array<std::int32_t> Group::ReadInt32(const std::string& name) const {
+  return ReadArray<std::int32_t>(*this, name);
+}
+Array<std::int64_t> Group::ReadInt64(const std::string& name) const {
+  return ReadArray<std::int64_t>(*this, name);
+}
 
 // ---------------------------------------------------------------------------------------------- tables
 
 namespace {
 std::size_t MemberSize(ColumnType type) {
   switch (type) {
-    case ColumnType::kInt32: return sizeof(std::int32_t);
-    case ColumnType::kInt64: return sizeof(std::int64_t);
-    case ColumnType::kDouble: return sizeof(double);
-    case ColumnType::kString: return sizeof(char*);
+    case ColumnType::kInt32:
+      return sizeof(std::int32_t);
+    case ColumnType::kInt64:
+      return sizeof(std::int64_t);
+    case ColumnType::kDouble:
+      return sizeof(double);
+    case ColumnType::kString:
+      return sizeof(char*);
   }
   return 0;
 }
@@ -537,13 +562,20 @@ RowLayout MakeLayout(const std::vector<TableColumn>& columns) {
     layout.offsets.push_back(layout.row_bytes);
     layout.row_bytes += MemberSize(c.type);
   }
-  layout.type = Check(H5Tcreate(H5T_COMPOUND, std::max<std::size_t>(1, layout.row_bytes)), CloseType, "H5Tcreate");
+  layout.type =
+      Check(H5Tcreate(H5T_COMPOUND, std::max<std::size_t>(1, layout.row_bytes)), CloseType, "H5Tcreate");
   for (std::size_t i = 0; i < columns.size(); ++i) {
     hid_t member = -1;
     switch (columns[i].type) {
-      case ColumnType::kInt32: member = H5T_NATIVE_INT32; break;
-      case ColumnType::kInt64: member = H5T_NATIVE_INT64; break;
-      case ColumnType::kDouble: member = H5T_NATIVE_DOUBLE; break;
+      case ColumnType::kInt32:
+        member = H5T_NATIVE_INT32;
+        break;
+      case ColumnType::kInt64:
+        member = H5T_NATIVE_INT64;
+        break;
+      case ColumnType::kDouble:
+        member = H5T_NATIVE_DOUBLE;
+        break;
       case ColumnType::kString:
         layout.member_types.push_back(VlenStringType());
         member = layout.member_types.back().get();
@@ -563,9 +595,15 @@ std::vector<unsigned char> Pack(const Table& table, const RowLayout& layout) {
     for (std::size_t r = 0; r < rows; ++r) {
       unsigned char* at = buffer.data() + r * layout.row_bytes + layout.offsets[c];
       switch (column.type) {
-        case ColumnType::kInt32: std::memcpy(at, &column.i32[r], sizeof(std::int32_t)); break;
-        case ColumnType::kInt64: std::memcpy(at, &column.i64[r], sizeof(std::int64_t)); break;
-        case ColumnType::kDouble: std::memcpy(at, &column.f64[r], sizeof(double)); break;
+        case ColumnType::kInt32:
+          std::memcpy(at, &column.i32[r], sizeof(std::int32_t));
+          break;
+        case ColumnType::kInt64:
+          std::memcpy(at, &column.i64[r], sizeof(std::int64_t));
+          break;
+        case ColumnType::kDouble:
+          std::memcpy(at, &column.f64[r], sizeof(double));
+          break;
         case ColumnType::kString: {
           const char* pointer = column.str[r].c_str();
           std::memcpy(at, &pointer, sizeof(char*));
@@ -639,8 +677,9 @@ void Group::AppendTable(const std::string& name, const Table& rows) {
   Handle mem_space = SimpleSpace({count});
   RowLayout layout = MakeLayout(rows.columns);
   std::vector<unsigned char> buffer = Pack(rows, layout);
-  CheckStatus(H5Dwrite(dataset.id(), layout.type.get(), mem_space.get(), space.get(), H5P_DEFAULT, buffer.data()),
-              "appending to table " + what);
+  CheckStatus(
+      H5Dwrite(dataset.id(), layout.type.get(), mem_space.get(), space.get(), H5P_DEFAULT, buffer.data()),
+      "appending to table " + what);
 }
 
 Table Group::ReadTable(const std::string& name) const {
@@ -654,8 +693,8 @@ Table Group::ReadTable(const std::string& name) const {
   Table table;
   const int members = H5Tget_nmembers(file_type.get());
   for (int m = 0; m < members; ++m) {
-    Handle member = Check(H5Tget_member_type(file_type.get(), static_cast<unsigned>(m)), CloseType,
-                          "H5Tget_member_type");
+    Handle member =
+        Check(H5Tget_member_type(file_type.get(), static_cast<unsigned>(m)), CloseType, "H5Tget_member_type");
     char* member_name = H5Tget_member_name(file_type.get(), static_cast<unsigned>(m));
     TableColumn column;
     column.name = member_name ? member_name : "";
@@ -664,12 +703,15 @@ Table Group::ReadTable(const std::string& name) const {
       case H5T_INTEGER:
         column.type = H5Tget_size(member.get()) <= 4 ? ColumnType::kInt32 : ColumnType::kInt64;
         break;
-      case H5T_FLOAT: column.type = ColumnType::kDouble; break;
+      case H5T_FLOAT:
+        column.type = ColumnType::kDouble;
+        break;
       case H5T_STRING:
         if (H5Tis_variable_str(member.get()) <= 0) continue;  // fixed-length members are not read
         column.type = ColumnType::kString;
         break;
-      default: continue;  // members of other types are not read
+      default:
+        continue;  // members of other types are not read
     }
     table.columns.push_back(std::move(column));
   }
@@ -684,9 +726,18 @@ Table Group::ReadTable(const std::string& name) const {
     for (std::size_t r = 0; r < rows; ++r) {
       const unsigned char* at = buffer.data() + r * layout.row_bytes + layout.offsets[c];
       switch (column.type) {
-        case ColumnType::kInt32: column.i32.push_back(0); std::memcpy(&column.i32.back(), at, 4); break;
-        case ColumnType::kInt64: column.i64.push_back(0); std::memcpy(&column.i64.back(), at, 8); break;
-        case ColumnType::kDouble: column.f64.push_back(0); std::memcpy(&column.f64.back(), at, 8); break;
+        case ColumnType::kInt32:
+          column.i32.push_back(0);
+          std::memcpy(&column.i32.back(), at, 4);
+          break;
+        case ColumnType::kInt64:
+          column.i64.push_back(0);
+          std::memcpy(&column.i64.back(), at, 8);
+          break;
+        case ColumnType::kDouble:
+          column.f64.push_back(0);
+          std::memcpy(&column.f64.back(), at, 8);
+          break;
         case ColumnType::kString: {
           char* pointer = nullptr;
           std::memcpy(&pointer, at, sizeof(char*));
@@ -711,7 +762,8 @@ Handle FileAccess() {
   // Closing the file fails while objects are open instead of silently deferring
   // the close (and its errors) to the last object.
   CheckStatus(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_SEMI), "H5Pset_fclose_degree");
-  CheckStatus(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_EARLIEST, H5F_LIBVER_LATEST), "H5Pset_libver_bounds");
+  CheckStatus(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_EARLIEST, H5F_LIBVER_LATEST),
+              "H5Pset_libver_bounds");
   return fapl;
 }
 }  // namespace
@@ -765,7 +817,12 @@ void File::Flush() {
 
 void File::Close() {
   if (!handle_.valid()) return;
-  if (!handle_.Reset()) throw UpsimError("HDF5: closing " + path_ + " failed (disk full, or objects still open?)");
+  const ssize_t open_objects = H5Fget_obj_count(handle_.get(), H5F_OBJ_ALL & ~H5F_OBJ_FILE);
+  if (open_objects > 0)
+    throw UpsimError("HDF5: closing " + path_ + " while " + std::to_string(open_objects) +
+                     " of its objects are still open (a bug of the caller)");
+  if (!handle_.Reset())
+    throw UpsimError("HDF5: closing " + path_ + " failed (disk full, or objects still open?)");
 }
 
 }  // namespace upsim::engine::hdf5

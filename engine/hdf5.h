@@ -61,7 +61,7 @@ class Handle {
 
 // How numeric datasets are stored.
 struct DatasetOptions {
-  int deflate_level = 4;                       // 0 (no compression) .. 9
+  int deflate_level = 4;                        // 0 (no compression) .. 9
   bool shuffle = true;                          // byte shuffle before deflate
   std::size_t chunk_target_bytes = 256 * 1024;  // chunks are about this size, capped at the data
 
@@ -163,8 +163,8 @@ class Group : public Location {
   Dataset OpenDataset(const std::string& name) const;
 
   // Numeric datasets; data.size() must equal the product of shape (UpsimError otherwise).
-  Dataset Write(const std::string& name, const std::vector<double>& data, const std::vector<std::size_t>& shape,
-                const DatasetOptions& options = {});
+  Dataset Write(const std::string& name, const std::vector<double>& data,
+                const std::vector<std::size_t>& shape, const DatasetOptions& options = {});
   Dataset Write(const std::string& name, const std::vector<std::int32_t>& data,
                 const std::vector<std::size_t>& shape, const DatasetOptions& options = {});
   Dataset Write(const std::string& name, const std::vector<std::int64_t>& data,

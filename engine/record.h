@@ -14,9 +14,9 @@
 //                          scene_path, overrides, total_points, error_thresholds_m, format_version
 //   /geometry              attrs room_size_m[3], located; datasets transmitter_position_m [X, 3],
 //                          receiver_position_m [R, 3]
-//   /points/<k>            attrs index, complete (written last), speed_of_sound_m_s, trials,
-//                          receivers, transmitters, targets, swept_keys, estimators, and one
-//                          attribute per swept key ("noise.snr_db" = 10.0)
+//   /points/<k>            attrs index, complete (written last), speed_of_sound_m_s, n_trials,
+//                          n_receivers, n_transmitters, n_targets, swept_keys, estimator_names,
+//                          and one attribute per swept key ("noise.snr_db" = 10.0)
 //   /points/<k>/truth/     tof_s [N, R, X], position_m [N, G, 3], distance_m [N, R, X]
 //   /points/<k>/estimates/<estimator>/
 //                          tof_s [N, R, X], status [N, R, X] int32 (attr codes),
@@ -59,9 +59,15 @@ inline constexpr std::int64_t kRecordFormatVersion = 1;
 
 // Default names of TOF status codes (attribute `codes` of .../status). The trial
 // loop should pass the names of the estimators' actual codes.
-inline constexpr const char* kDefaultTofStatusCodes = "0=ok,1=no_peak,2=ambiguous,3=out_of_range,4=invalid_input";
+inline constexpr const char* kDefaultTofStatusCodes =
+    "0=ok,1=no_peak,2=ambiguous,3=out_of_range,4=invalid_input";
 // Default names of position status codes (attribute `codes` of .../position_status).
 inline constexpr const char* kDefaultPositionStatusCodes = "0=ok,1=failed";
+
+// Attribute names of /points/<k> that a swept key may not take.
+inline constexpr const char* kReservedPointAttributes[] = {"index",     "complete",    "speed_of_sound_m_s",
+                                                           "n_trials",  "n_receivers", "n_transmitters",
+                                                           "n_targets", "swept_keys",  "estimator_names"};
 
 // The default error thresholds: lambda / 2 and 0.5 mm (as Saad reports).
 std::vector<double> DefaultErrorThresholds(double wavelength_m);
@@ -91,9 +97,9 @@ struct RecordHeader {
   // Whatever else determines the results besides scene and seed (e.g.
   // "--trials 100"): checked on resume like scene_yaml and seed.
   std::string overrides;
-  int total_points = 0;                     // points the sweep plans (>= 1)
-  std::vector<double> error_thresholds_m;   // for the summary's fraction_beyond columns (may be empty)
-  std::optional<RecordGeometry> geometry;   // written to /geometry when present
+  int total_points = 0;                    // points the sweep plans (>= 1)
+  std::vector<double> error_thresholds_m;  // for the summary's fraction_beyond columns (may be empty)
+  std::optional<RecordGeometry> geometry;  // written to /geometry when present
 
   bool IsValid(std::string* error) const;
 };
@@ -111,11 +117,11 @@ struct LinkTable {
 
 // One estimator's results at one point.
 struct EstimatorResult {
-  std::string name;                // group name: non-empty, no '/', not "." or ".."
-  std::vector<double> tof_s;       // [trials, receivers, transmitters]; NaN where failed
+  std::string name;                  // group name: non-empty, no '/', not "." or ".."
+  std::vector<double> tof_s;         // [trials, receivers, transmitters]; NaN where failed
   std::vector<std::int32_t> status;  // [trials, receivers, transmitters]; 0 = ok
   std::string status_codes = kDefaultTofStatusCodes;
-  std::vector<double> position_m;  // [trials, targets, 3], or empty when not positioning
+  std::vector<double> position_m;             // [trials, targets, 3], or empty when not positioning
   std::vector<std::int32_t> position_status;  // [trials, targets], or empty (then all ok)
   std::string position_status_codes = kDefaultPositionStatusCodes;
   std::vector<double> distance_m;  // [trials, receivers, transmitters], or empty when not ranging
@@ -127,13 +133,14 @@ struct PointResult {
   int index = 0;  // the sweep point k, 0 <= k < header.total_points
   // The swept keys and their values at this point, as the scene writes them
   // ({"noise.snr_db", "10"}). A value that parses entirely as a finite number is
-  // stored as a double attribute, any other as a string attribute.
+  // stored as a double attribute, any other as a string attribute. A key may
+  // not be one of the point's own attribute names (kReservedPointAttributes).
   std::vector<std::pair<std::string, std::string>> swept;
   double speed_of_sound_m_s = 343.0;  // converts TOF errors to range errors
   int trials = 0;
   int receivers = 0;
   int transmitters = 0;
-  int targets = 0;  // located objects (0 when ranging only)
+  int targets = 0;                       // located objects (0 when ranging only)
   std::vector<double> truth_tof_s;       // [trials, receivers, transmitters]
   std::vector<double> truth_position_m;  // [trials, targets, 3] (empty when targets == 0)
   std::vector<double> truth_distance_m;  // [trials, receivers, transmitters], or empty

@@ -67,7 +67,8 @@ double Percentile(std::vector<double> values, double q) {
   return PercentileOfSorted(values, q);
 }
 
-ErrorStatistics SummarizeScalarErrors(const std::vector<double>& errors_m, const std::vector<double>& thresholds_m) {
+ErrorStatistics SummarizeScalarErrors(const std::vector<double>& errors_m,
+                                      const std::vector<double>& thresholds_m) {
   ErrorStatistics s;
   std::vector<double> finite;
   finite.reserve(errors_m.size());
