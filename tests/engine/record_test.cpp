@@ -1,0 +1,505 @@
+// The record: round trip of a point, layout checked through the raw C API,
+// interruption and resume, refusals, and clean errors on bad files.
+#include "engine/record.h"
+
+#include <sys/resource.h>
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "engine/core/errors.h"
+#include "engine/core/rng.h"
+
+namespace fs = std::filesystem;
+using namespace upsim::engine;
+
+namespace {
+
+std::string TestPath(const std::string& name) {
+  const fs::path dir = fs::path(UPSIM_BINARY_DIR) / "test_output" / "record";
+  fs::create_directories(dir);
+  const fs::path path = dir / name;
+  fs::remove(path);
+  fs::remove(path.string() + ".tmp");
+  return path.string();
+}
+
+RecordWriterOptions FastOptions() {
+  RecordWriterOptions options;
+  options.sync = false;  // no fsync in tests: the commit logic is the same
+  return options;
+}
+
+RecordGeometry Khyam() {
+  RecordGeometry g;
+  g.room_size_m = {4.0, 3.0, 2.5};
+  g.transmitter_position_m = {0.5, 0.5, 2.5, 3.5, 0.5, 2.5, 2.0, 2.5, 2.5};
+  g.receiver_position_m = {2.0, 1.5, 1.0};
+  g.located = "receivers";
+  return g;
+}
+
+RecordHeader Header(int total_points) {
+  RecordHeader h;
+  h.created_utc = "2026-12-13T08:00:00Z";
+  h.seed = 0xfedcba9876543210ULL;  // beyond int64: stored as uint64
+  h.scene_yaml =
+      "room: {size_m: [4, 3, 2.5]}\n# caf\xC3\xA9 \xCE\xBB/2\nsweep: {grid: {noise.snr_db: [0, 10]}}\n";
+  h.scene_path = "scenes/khyam.yaml";
+  h.total_points = total_points;
+  h.error_thresholds_m = DefaultErrorThresholds(343.0 / 40e3);
+  h.geometry = Khyam();
+  return h;
+}
+
+// A Khyam-like point: 3 transmitters, 1 receiver located, two estimators
+// (one with failures, one without positions), seeded noise.
+PointResult MakePoint(int index, int trials) {
+  PointResult p;
+  p.index = index;
+  p.swept = {{"noise.snr_db", std::to_string(10 * index)},
+             {"access.scheme", index % 2 ? "tdm" : "orthogonal_chirps"}};
+  p.speed_of_sound_m_s = 343.0;
+  p.trials = trials;
+  p.receivers = 1;
+  p.transmitters = 3;
+  p.targets = 1;
+  const RecordGeometry g = Khyam();
+  EstimatorResult xcorr, threshold;
+  xcorr.name = "xcorr";
+  threshold.name = "threshold";
+  for (int t = 0; t < trials; ++t) {
+    upsim::RngStream rng({7, static_cast<std::uint64_t>(index), 0, static_cast<std::uint64_t>(t),
+                          upsim::RngPurpose::kTest, 0});
+    double rx[3];
+    for (int a = 0; a < 3; ++a) rx[a] = rng.Uniform(0.2, g.room_size_m[a] - 0.2);
+    for (int a = 0; a < 3; ++a) p.truth_position_m.push_back(rx[a]);
+    for (int x = 0; x < 3; ++x) {
+      double d2 = 0;
+      for (int a = 0; a < 3; ++a)
+        d2 += (rx[a] - g.transmitter_position_m[3 * x + a]) * (rx[a] - g.transmitter_position_m[3 * x + a]);
+      const double tof = std::sqrt(d2) / p.speed_of_sound_m_s;
+      p.truth_tof_s.push_back(tof);
+      xcorr.tof_s.push_back(tof + rng.Normal(0, 2e-6));
+      xcorr.status.push_back(0);
+      const bool fail = rng.Uniform() < 0.2;
+      threshold.tof_s.push_back(fail ? std::nan("") : tof + rng.Normal(5e-6, 1e-5));
+      threshold.status.push_back(fail ? 1 : 0);
+    }
+    const bool lost = rng.Uniform() < 0.1;
+    for (int a = 0; a < 3; ++a) xcorr.position_m.push_back(lost ? std::nan("") : rx[a] + rng.Normal(0, 1e-3));
+    xcorr.position_status.push_back(lost ? 2 : 0);
+  }
+  xcorr.position_status_codes = "0=ok,1=not_converged,2=too_few_ranges";
+  p.estimators = {xcorr, threshold};
+  p.links.trials = 1;
+  p.links.sigma = {0.01, 0.02, 0.03};
+  p.links.two_e_over_n0 = {1e4, 2e4, 3e4};
+  p.links.crlb_carrier_s = {1e-8, 2e-8, 3e-8};
+  p.links.crlb_envelope_s = {1e-7, 2e-7, 3e-7};
+  return p;
+}
+
+// Equal element by element, NaN equal to NaN.
+bool Same(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (!(a[i] == b[i] || (std::isnan(a[i]) && std::isnan(b[i])))) return false;
+  return true;
+}
+
+void CheckSamePoint(const PointResult& a, const PointResult& b) {
+  CHECK(a.index == b.index);
+  CHECK(a.swept == b.swept);
+  CHECK(a.speed_of_sound_m_s == b.speed_of_sound_m_s);
+  CHECK(a.trials == b.trials);
+  CHECK(a.receivers == b.receivers);
+  CHECK(a.transmitters == b.transmitters);
+  CHECK(a.targets == b.targets);
+  CHECK(a.truth_tof_s == b.truth_tof_s);
+  CHECK(a.truth_position_m == b.truth_position_m);
+  CHECK(a.truth_distance_m == b.truth_distance_m);
+  REQUIRE(a.estimators.size() == b.estimators.size());
+  for (std::size_t e = 0; e < a.estimators.size(); ++e) {
+    const EstimatorResult &x = a.estimators[e], &y = b.estimators[e];
+    CHECK(x.name == y.name);
+    CHECK(Same(x.tof_s, y.tof_s));
+    CHECK(x.status == y.status);
+    CHECK(x.status_codes == y.status_codes);
+    CHECK(Same(x.position_m, y.position_m));
+    CHECK(x.position_status == y.position_status);
+    if (!x.position_m.empty()) CHECK(x.position_status_codes == y.position_status_codes);
+    CHECK(Same(x.distance_m, y.distance_m));
+  }
+  CHECK(a.links.trials == b.links.trials);
+  CHECK(a.links.sigma == b.links.sigma);
+  CHECK(a.links.two_e_over_n0 == b.links.two_e_over_n0);
+  CHECK(a.links.crlb_carrier_s == b.links.crlb_carrier_s);
+  CHECK(a.links.crlb_envelope_s == b.links.crlb_envelope_s);
+  CHECK(a.geometry.has_value() == b.geometry.has_value());
+}
+
+bool SameStats(const ErrorStatistics& a, const ErrorStatistics& b) {
+  const auto same = [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); };
+  bool ok = a.n == b.n && a.n_failed == b.n_failed && same(a.bias_m, b.bias_m) && same(a.std_m, b.std_m) &&
+            same(a.rmse_m, b.rmse_m) && same(a.mean_abs_m, b.mean_abs_m) && same(a.median_m, b.median_m) &&
+            same(a.p90_m, b.p90_m) && same(a.max_m, b.max_m) && same(a.sem_m, b.sem_m) &&
+            a.fraction_beyond.size() == b.fraction_beyond.size();
+  for (std::size_t j = 0; ok && j < a.fraction_beyond.size(); ++j)
+    ok = same(a.fraction_beyond[j], b.fraction_beyond[j]);
+  return ok;
+}
+
+std::string ReadBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// The type of a root attribute, through the raw C API.
+void CheckVlenUtf8(hid_t object, const char* name) {
+  INFO(name);
+  hid_t attribute = H5Aopen(object, name, H5P_DEFAULT);
+  REQUIRE(attribute >= 0);
+  hid_t type = H5Aget_type(attribute);
+  CHECK(H5Tget_class(type) == H5T_STRING);
+  CHECK(H5Tis_variable_str(type) > 0);
+  CHECK(H5Tget_cset(type) == H5T_CSET_UTF8);
+  H5Tclose(type);
+  H5Aclose(attribute);
+}
+
+}  // namespace
+
+TEST_CASE("A point round trips through the record", "[record]") {
+  const std::string path = TestPath("roundtrip.h5");
+  const RecordHeader header = Header(2);
+  PointResult p = MakePoint(1, 25);
+  p.truth_distance_m = p.truth_tof_s;
+  for (double& d : p.truth_distance_m) d *= p.speed_of_sound_m_s;
+  p.estimators[1].distance_m = p.estimators[1].tof_s;
+  for (double& d : p.estimators[1].distance_m) d *= p.speed_of_sound_m_s;
+  p.links.trials = 25;
+  for (auto* v :
+       {&p.links.sigma, &p.links.two_e_over_n0, &p.links.crlb_carrier_s, &p.links.crlb_envelope_s}) {
+    std::vector<double> per_trial;
+    for (int t = 0; t < 25; ++t) per_trial.insert(per_trial.end(), v->begin(), v->end());
+    *v = per_trial;
+  }
+  p.geometry = Khyam();
+  {
+    RecordWriter writer = RecordWriter::Create(path, header, FastOptions());
+    CHECK(writer.CompletedPoints().empty());
+    writer.WritePoint(p);
+    CHECK(writer.CompletedPoints() == std::vector<int>{1});
+  }
+  CHECK_FALSE(fs::exists(path + ".tmp"));
+  RecordReader reader = RecordReader::Open(path);
+  const RecordHeader& h = reader.header();
+  CHECK(h.seed == header.seed);
+  CHECK(h.scene_yaml == header.scene_yaml);
+  CHECK(h.scene_path == header.scene_path);
+  CHECK(h.created_utc == header.created_utc);
+  CHECK(h.total_points == 2);
+  CHECK(h.error_thresholds_m == header.error_thresholds_m);
+  CHECK_FALSE(h.upsim_version.empty());
+  CHECK_FALSE(h.git_commit.empty());
+  REQUIRE(h.geometry.has_value());
+  CHECK(h.geometry->transmitter_position_m == header.geometry->transmitter_position_m);
+  CHECK(h.geometry->receiver_position_m == header.geometry->receiver_position_m);
+  CHECK(h.geometry->room_size_m == header.geometry->room_size_m);
+  CHECK(h.geometry->located == "receivers");
+  CHECK(reader.CompletedPoints() == std::vector<int>{1});
+  CheckSamePoint(reader.ReadPoint(1), p);
+  CHECK_THROWS_AS(reader.ReadPoint(0), upsim::UpsimError);
+
+  const std::vector<SummaryRow> rows = reader.ReadSummary();
+  const std::vector<SummaryRow> expected = SummarizePoint(p, header.error_thresholds_m);
+  REQUIRE(rows.size() == 2);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    CHECK(rows[r].point == 1);
+    CHECK(rows[r].estimator == expected[r].estimator);
+    CHECK(SameStats(rows[r].range, expected[r].range));
+    CHECK(SameStats(rows[r].position, expected[r].position));
+  }
+  CHECK(rows[1].range.n_failed > 0);  // threshold failures excluded
+  CHECK(rows[1].position.n == 0);     // threshold does not position
+}
+
+TEST_CASE("The layout has the documented paths, shapes, types and attributes", "[record]") {
+  const std::string path = TestPath("layout.h5");
+  {
+    RecordWriter writer = RecordWriter::Create(path, Header(1), FastOptions());
+    writer.WritePoint(MakePoint(0, 4));
+  }
+  namespace h5 = upsim::engine::hdf5;
+  h5::File file = h5::File::Open(path);
+  h5::Group root = file.Root();
+  for (const char* name :
+       {"upsim_version", "git_commit", "created_utc", "scene_yaml", "scene_path", "overrides"})
+    CheckVlenUtf8(root.id(), name);
+  CHECK(root.KindOfAttribute("seed") == h5::AttributeKind::kInteger);
+  h5::Group point = root.OpenGroup("points").OpenGroup("0");
+  CHECK(point.GetInt64("complete") == 1);
+  CHECK(point.GetDouble("noise.snr_db") == 0.0);
+  CHECK(point.KindOfAttribute("noise.snr_db") == h5::AttributeKind::kFloat);
+  CHECK(point.GetString("access.scheme") == "orthogonal_chirps");
+  CheckVlenUtf8(point.id(), "access.scheme");
+  CHECK(point.GetStrings("swept_keys") == std::vector<std::string>{"noise.snr_db", "access.scheme"});
+  CHECK(point.GetStrings("estimator_names") == std::vector<std::string>{"xcorr", "threshold"});
+  CHECK(point.OpenGroup("truth").ReadDoubles("tof_s").shape == std::vector<std::size_t>{4, 1, 3});
+  CHECK(point.OpenGroup("truth").ReadDoubles("position_m").shape == std::vector<std::size_t>{4, 1, 3});
+  h5::Group xcorr = point.OpenGroup("estimates").OpenGroup("xcorr");
+  CHECK(xcorr.ReadDoubles("tof_s").shape == std::vector<std::size_t>{4, 1, 3});
+  CHECK(xcorr.ReadInt32("position_status").shape == std::vector<std::size_t>{4, 1});
+  {
+    h5::Dataset status = xcorr.OpenDataset("status");
+    CHECK(status.Shape() == std::vector<std::size_t>{4, 1, 3});
+    CheckVlenUtf8(status.id(), "codes");
+    CHECK(status.GetString("codes") == kDefaultTofStatusCodes);
+    hid_t type = H5Dget_type(status.id());
+    CHECK(H5Tequal(type, H5T_STD_I32LE) > 0);
+    H5Tclose(type);
+  }
+  h5::Group links = point.OpenGroup("links");
+  CHECK(links.ReadDoubles("crlb_carrier_m").shape == std::vector<std::size_t>{1, 1, 3});
+  CHECK(links.ReadDoubles("crlb_carrier_m").data[2] == Approx(3e-8 * 343.0));
+  CHECK(links.ReadDoubles("crlb_envelope_m").data[0] == Approx(1e-7 * 343.0));
+  h5::Group geometry = root.OpenGroup("geometry");
+  CHECK(geometry.ReadDoubles("transmitter_position_m").shape == std::vector<std::size_t>{3, 3});
+  CHECK(geometry.GetDoubles("room_size_m") == std::vector<double>{4.0, 3.0, 2.5});
+  h5::Dataset summary = root.OpenDataset("summary");
+  CHECK(summary.Shape() == std::vector<std::size_t>{2});
+  CHECK(summary.GetDoubles("thresholds_m").size() == 2);
+  const h5::Table table = root.ReadTable("summary");
+  for (const char* column :
+       {"point", "estimator", "range_n", "range_n_failed", "range_bias_m", "range_std_m", "range_rmse_m",
+        "range_median_m", "range_p90_m", "range_max_m", "range_sem_m", "range_fraction_beyond_0",
+        "range_fraction_beyond_1", "position_n", "position_rmse_m", "position_fraction_beyond_1"})
+    CHECK(table.Find(column) != nullptr);
+}
+
+TEST_CASE("Range errors in the summary match a hand computation", "[record]") {
+  // One trial, one receiver, two transmitters at c = 340 m/s: TOF errors of
+  // +1 us and -3 us are +0.34 mm and -1.02 mm; the third link failed.
+  PointResult p;
+  p.index = 0;
+  p.speed_of_sound_m_s = 340.0;
+  p.trials = 1;
+  p.receivers = 1;
+  p.transmitters = 3;
+  p.truth_tof_s = {1e-3, 2e-3, 3e-3};
+  EstimatorResult e;
+  e.name = "e";
+  e.tof_s = {1e-3 + 1e-6, 2e-3 - 3e-6, 3e-3};
+  e.status = {0, 0, 3};
+  p.estimators = {e};
+  const std::vector<SummaryRow> rows = SummarizePoint(p, {0.5e-3});
+  REQUIRE(rows.size() == 1);
+  const ErrorStatistics& s = rows[0].range;
+  CHECK(s.n == 2);
+  CHECK(s.n_failed == 1);  // status 3, although its TOF is exact
+  CHECK(s.bias_m == Approx((0.34e-3 - 1.02e-3) / 2).epsilon(1e-9));
+  CHECK(s.max_m == Approx(1.02e-3).epsilon(1e-9));
+  CHECK(s.rmse_m == Approx(std::sqrt((0.34e-3 * 0.34e-3 + 1.02e-3 * 1.02e-3) / 2)).epsilon(1e-9));
+  CHECK(s.fraction_beyond[0] == 0.5);
+  CHECK(rows[0].position.n == 0);
+
+  // With distances on both sides, range errors are distance differences (pulse-echo: TOF is round trip).
+  p.truth_distance_m = {0.17, 0.34, 0.51};
+  p.estimators[0].distance_m = {0.171, 0.338, 0.51};
+  const ErrorStatistics d = SummarizePoint(p, {})[0].range;
+  CHECK(d.bias_m == Approx((0.001 - 0.002) / 2).epsilon(1e-9));
+}
+
+TEST_CASE("An interrupted run resumed gives the contents of an uninterrupted one", "[record]") {
+  const std::string whole = TestPath("whole.h5");
+  const std::string resumed = TestPath("resumed.h5");
+  const RecordHeader header = Header(4);
+  {
+    RecordWriter writer = RecordWriter::Create(whole, header, FastOptions());
+    for (int k = 0; k < 4; ++k) writer.WritePoint(MakePoint(k, 10 + k));
+  }
+  {
+    RecordWriter writer = RecordWriter::Create(resumed, header, FastOptions());
+    writer.WritePoint(MakePoint(0, 10));
+    writer.WritePoint(MakePoint(1, 11));
+  }  // "killed" here: the writer holds nothing open between points
+  // A commit interrupted mid-copy leaves a stale temporary file behind.
+  { std::ofstream(resumed + ".tmp") << "half a copy"; }
+  {
+    RecordReader partial = RecordReader::Open(resumed);
+    CHECK(partial.CompletedPoints() == std::vector<int>{0, 1});
+  }
+  {
+    RecordWriter writer = RecordWriter::OpenForResume(resumed, header, FastOptions());
+    CHECK_FALSE(fs::exists(resumed + ".tmp"));
+    CHECK(writer.CompletedPoints() == std::vector<int>{0, 1});
+    CHECK(writer.header().created_utc == header.created_utc);
+    CHECK_THROWS_AS(writer.WritePoint(MakePoint(1, 11)), upsim::UpsimError);  // already complete
+    writer.WritePoint(MakePoint(2, 12));
+    writer.WritePoint(MakePoint(3, 13));
+  }
+  RecordReader a = RecordReader::Open(whole), b = RecordReader::Open(resumed);
+  CHECK(a.CompletedPoints() == b.CompletedPoints());
+  for (int k = 0; k < 4; ++k) CheckSamePoint(a.ReadPoint(k), b.ReadPoint(k));
+  const auto sa = a.ReadSummary(), sb = b.ReadSummary();
+  REQUIRE(sa.size() == sb.size());
+  for (std::size_t r = 0; r < sa.size(); ++r) {
+    CHECK(sa[r].point == sb[r].point);
+    CHECK(sa[r].estimator == sb[r].estimator);
+    CHECK(SameStats(sa[r].range, sb[r].range));
+    CHECK(SameStats(sa[r].position, sb[r].position));
+  }
+  // The same writes in the same order give the same bytes (no timestamps are stored).
+  CHECK(ReadBytes(whole) == ReadBytes(resumed));
+}
+
+TEST_CASE("Resume refuses a record of another scene, seed or plan", "[record]") {
+  const std::string path = TestPath("other.h5");
+  const RecordHeader header = Header(3);
+  { RecordWriter::Create(path, header, FastOptions()).WritePoint(MakePoint(0, 3)); }
+  RecordHeader other = header;
+  other.scene_yaml += "# edited\n";
+  CHECK_THROWS_WITH(RecordWriter::OpenForResume(path, other, FastOptions()), Catch::Contains("scene_yaml"));
+  other = header;
+  other.seed = 1;
+  CHECK_THROWS_WITH(RecordWriter::OpenForResume(path, other, FastOptions()), Catch::Contains("seed"));
+  other = header;
+  other.overrides = "--trials 5";
+  CHECK_THROWS_WITH(RecordWriter::OpenForResume(path, other, FastOptions()), Catch::Contains("overrides"));
+  other = header;
+  other.total_points = 4;
+  CHECK_THROWS_WITH(RecordWriter::OpenForResume(path, other, FastOptions()), Catch::Contains("total_points"));
+  CHECK_THROWS_AS(RecordWriter::OpenForResume(TestPath("absent.h5"), header, FastOptions()),
+                  upsim::UpsimError);
+}
+
+TEST_CASE("An existing file is never overwritten unless forced", "[record]") {
+  const std::string path = TestPath("existing.h5");
+  { std::ofstream(path) << "precious"; }
+  CHECK_THROWS_WITH(RecordWriter::Create(path, Header(1), FastOptions()),
+                    Catch::Contains("refusing to overwrite"));
+  CHECK(ReadBytes(path) == "precious");
+  RecordWriterOptions force = FastOptions();
+  force.force = true;
+  RecordWriter writer = RecordWriter::Create(path, Header(1), force);
+  writer.WritePoint(MakePoint(0, 2));
+  CHECK(RecordReader::Open(path).CompletedPoints() == std::vector<int>{0});
+}
+
+TEST_CASE("Invalid points and headers are refused and leave the file as it was", "[record]") {
+  const std::string path = TestPath("invalid.h5");
+  RecordHeader bad_header = Header(0);
+  CHECK_THROWS_AS(RecordWriter::Create(path, bad_header, FastOptions()), upsim::UpsimError);
+  bad_header = Header(1);
+  bad_header.geometry->located = "anchors";
+  CHECK_THROWS_AS(RecordWriter::Create(path, bad_header, FastOptions()), upsim::UpsimError);
+  CHECK_FALSE(fs::exists(path));
+
+  RecordWriter writer = RecordWriter::Create(path, Header(2), FastOptions());
+  writer.WritePoint(MakePoint(0, 3));
+  const std::string before = ReadBytes(path);
+  std::string error;
+  PointResult p = MakePoint(1, 3);
+  p.truth_tof_s.pop_back();
+  CHECK_FALSE(p.IsValid(&error));
+  CHECK_THAT(error, Catch::Contains("truth_tof_s"));
+  CHECK_THROWS_AS(writer.WritePoint(p), upsim::UpsimError);
+  p = MakePoint(1, 3);
+  p.estimators[1].name = "xcorr";
+  CHECK_THROWS_WITH(writer.WritePoint(p), Catch::Contains("twice"));
+  p = MakePoint(1, 3);
+  p.estimators[0].name = "a/b";
+  CHECK_THROWS_AS(writer.WritePoint(p), upsim::UpsimError);
+  p = MakePoint(1, 3);
+  p.swept.push_back({"complete", "1"});
+  CHECK_THROWS_WITH(writer.WritePoint(p), Catch::Contains("clashes"));
+  p = MakePoint(1, 3);
+  p.estimators[0].position_m.push_back(0.0);
+  CHECK_THROWS_AS(writer.WritePoint(p), upsim::UpsimError);
+  p = MakePoint(1, 3);
+  p.links.trials = 2;
+  CHECK_THROWS_AS(writer.WritePoint(p), upsim::UpsimError);
+  p = MakePoint(1, 3);
+  p.trials = 0;
+  CHECK_THROWS_AS(writer.WritePoint(p), upsim::UpsimError);
+  CHECK_THROWS_WITH(writer.WritePoint(MakePoint(2, 3)), Catch::Contains("beyond total_points"));
+  CHECK_THROWS_WITH(writer.WritePoint(MakePoint(0, 3)), Catch::Contains("already complete"));
+  CHECK(ReadBytes(path) == before);
+  writer.WritePoint(MakePoint(1, 3));
+  CHECK(RecordReader::Open(path).CompletedPoints() == std::vector<int>{0, 1});
+}
+
+TEST_CASE("A full disk during a commit leaves every completed point readable", "[record]") {
+  // A file-size limit makes writes beyond it fail (EFBIG) like a full disk would.
+  const std::string path = TestPath("full.h5");
+  const RecordHeader header = Header(3);
+  { RecordWriter::Create(path, header, FastOptions()).WritePoint(MakePoint(0, 50)); }
+  const std::string before = ReadBytes(path);
+  RecordWriter writer = RecordWriter::OpenForResume(path, header, FastOptions());
+  rlimit old_limit{};
+  REQUIRE(getrlimit(RLIMIT_FSIZE, &old_limit) == 0);
+  auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit limit = old_limit;
+  limit.rlim_cur = before.size() + 2048;  // the copy fits, the new point does not
+  REQUIRE(setrlimit(RLIMIT_FSIZE, &limit) == 0);
+  bool threw = false;
+  try {
+    writer.WritePoint(MakePoint(1, 2000));
+  } catch (const upsim::UpsimError& e) {
+    threw = true;
+    CHECK_THAT(std::string(e.what()), Catch::Contains("could not write point 1"));
+  }
+  REQUIRE(setrlimit(RLIMIT_FSIZE, &old_limit) == 0);
+  std::signal(SIGXFSZ, old_handler);
+  CHECK(threw);
+  CHECK(ReadBytes(path) == before);
+  CHECK_FALSE(fs::exists(path + ".tmp"));
+  CHECK(RecordReader::Open(path).CompletedPoints() == std::vector<int>{0});
+  // Space again: the same writer carries on.
+  writer.WritePoint(MakePoint(1, 2000));
+  CHECK(RecordReader::Open(path).CompletedPoints() == std::vector<int>{0, 1});
+}
+
+TEST_CASE("Missing, garbage, truncated and foreign files give a clean error", "[record]") {
+  CHECK_THROWS_WITH(RecordReader::Open(TestPath("nothing.h5")), Catch::Contains("no such file"));
+
+  const std::string garbage = TestPath("garbage.h5");
+  {
+    std::ofstream out(garbage, std::ios::binary);
+    for (int i = 0; i < 10000; ++i) out.put(static_cast<char>((i * 2654435761u) >> 13));
+  }
+  CHECK_THROWS_AS(RecordReader::Open(garbage), upsim::UpsimError);
+
+  const std::string good = TestPath("good.h5");
+  { RecordWriter::Create(good, Header(2), FastOptions()).WritePoint(MakePoint(0, 200)); }
+  const std::string bytes = ReadBytes(good);
+  for (double fraction : {0.1, 0.5, 0.9, 0.99}) {
+    INFO(fraction);
+    const std::string cut = TestPath("truncated.h5");
+    {
+      std::ofstream out(cut, std::ios::binary);
+      out.write(bytes.data(), static_cast<std::streamsize>(bytes.size() * fraction));
+    }
+    // Opening may fail, or succeed and fail on reading: either way an UpsimError, never a crash.
+    try {
+      RecordReader reader = RecordReader::Open(cut);
+      for (int k : reader.CompletedPoints()) reader.ReadPoint(k);
+      reader.ReadSummary();
+      FAIL("a truncated file read without error");
+    } catch (const upsim::UpsimError& e) {
+      CHECK_THAT(std::string(e.what()), Catch::Contains("truncated.h5"));
+    }
+  }
+
+  const std::string foreign = TestPath("foreign.h5");
+  {
+    upsim::engine::hdf5::File file = upsim::engine::hdf5::File::Create(foreign);
+    file.Root().SetAttribute("title", std::string("not ours"));
+  }
+  CHECK_THROWS_WITH(RecordReader::Open(foreign), Catch::Contains("not an upsim record"));
+}
