@@ -1,0 +1,281 @@
+#include "engine/inspect.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+#include "engine/core/errors.h"
+#include "engine/record.h"
+
+namespace upsim::engine {
+namespace {
+
+struct InspectedPoint {
+  int index = 0;
+  std::vector<std::pair<std::string, std::string>> swept;
+  std::vector<SummaryRow> rows;
+};
+
+struct Inspection {
+  RecordHeader header;
+  std::vector<int> complete;
+  std::vector<InspectedPoint> points;
+};
+
+Inspection Gather(const std::string& path) {
+  RecordReader reader = RecordReader::Open(path);
+  Inspection in;
+  in.header = reader.header();
+  in.complete = reader.CompletedPoints();
+  for (int k : in.complete) {
+    const PointResult p = reader.ReadPoint(k);  // one point in memory at a time
+    InspectedPoint ip;
+    ip.index = k;
+    ip.swept = p.swept;
+    ip.rows = SummarizePoint(p, in.header.error_thresholds_m);
+    in.points.push_back(std::move(ip));
+  }
+  return in;
+}
+
+bool IsNumber(const std::string& text) {
+  double v = 0;
+  const char* end = text.data() + text.size();
+  const auto r = std::from_chars(text.data(), end, v);
+  return !text.empty() && r.ec == std::errc() && r.ptr == end && std::isfinite(v);
+}
+
+// ---------------------------------------------------------------------------------------------- tables
+
+std::string Millimetres(double metres) {
+  if (!std::isfinite(metres)) return "-";
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.3f", metres * 1e3);
+  return text;
+}
+
+std::string Percent(double fraction) {
+  if (!std::isfinite(fraction)) return "-";
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.1f%%", fraction * 100.0);
+  return text;
+}
+
+std::string ThresholdLabel(double metres) {
+  char text[64];
+  std::snprintf(text, sizeof(text), ">%gmm", metres * 1e3);
+  return text;
+}
+
+// Prints rows of cells with aligned columns: the first `text_columns` left-aligned, the others right-aligned.
+void PrintAligned(const std::vector<std::vector<std::string>>& cells, std::size_t text_columns,
+                  std::ostream& out) {
+  std::vector<std::size_t> width;
+  for (const auto& row : cells)
+    for (std::size_t c = 0; c < row.size(); ++c) {
+      if (width.size() <= c) width.push_back(0);
+      width[c] = std::max(width[c], row[c].size());
+    }
+  for (std::size_t r = 0; r < cells.size(); ++r) {
+    std::string line;
+    for (std::size_t c = 0; c < cells[r].size(); ++c) {
+      const std::string& s = cells[r][c];
+      const std::string pad(width[c] - s.size(), ' ');
+      if (c > 0) line += "  ";
+      line += c < text_columns ? s + pad : pad + s;
+    }
+    while (!line.empty() && line.back() == ' ') line.pop_back();
+    out << "  " << line << "\n";
+    if (r == 0) {
+      std::size_t total = 0;
+      for (std::size_t c = 0; c < width.size(); ++c) total += width[c] + (c > 0 ? 2 : 0);
+      out << "  " << std::string(total, '-') << "\n";
+    }
+  }
+}
+
+void PrintTable(const std::string& title, const std::vector<std::string>& keys,
+                const std::vector<const InspectedPoint*>& points, bool position,
+                const std::vector<double>& thresholds, std::ostream& out) {
+  std::vector<std::vector<std::string>> cells;
+  std::vector<std::string> head = {"point"};
+  head.insert(head.end(), keys.begin(), keys.end());
+  for (const char* h : {"estimator", "n", "failed", "bias", "std", "rmse", "median", "p90", "max"})
+    head.push_back(h);
+  for (double t : thresholds) head.push_back(ThresholdLabel(t));
+  cells.push_back(head);
+  for (const InspectedPoint* p : points) {
+    for (const SummaryRow& row : p->rows) {
+      const ErrorStatistics& s = position ? row.position : row.range;
+      if (position && s.n == 0 && s.n_failed == 0) continue;  // this estimator does not position
+      std::vector<std::string> line = {std::to_string(p->index)};
+      for (const auto& [key, value] : p->swept) line.push_back(value);
+      line.push_back(row.estimator);
+      line.push_back(std::to_string(s.n));
+      line.push_back(std::to_string(s.n_failed));
+      for (double v : {s.bias_m, s.std_m, s.rmse_m, s.median_m, s.p90_m, s.max_m})
+        line.push_back(Millimetres(v));
+      for (double f : s.fraction_beyond) line.push_back(Percent(f));
+      cells.push_back(std::move(line));
+    }
+  }
+  out << "\n" << title << "\n";
+  if (cells.size() == 1) {
+    out << "  (none)\n";
+    return;
+  }
+  PrintAligned(cells, 2 + keys.size(), out);
+}
+
+void PrintText(const std::string& path, const Inspection& in, std::ostream& out) {
+  const RecordHeader& h = in.header;
+  out << "upsim record " << path << "\n";
+  out << "  scene " << (h.scene_path.empty() ? "(unnamed)" : h.scene_path) << ", seed " << h.seed
+      << ", upsim " << h.upsim_version << " (" << h.git_commit << "), created " << h.created_utc << "\n";
+  out << "  " << in.complete.size() << " of " << h.total_points << " points complete";
+  if (static_cast<int>(in.complete.size()) < h.total_points) out << " (run with --resume to finish it)";
+  out << "\n  errors in millimetres; bias = mean (range) or |mean vector| (position); median, p90, max of "
+         "|error|;"
+         " >X = share of errors beyond X\n";
+  if (in.points.empty()) return;
+  // One table per sweep: points grouped by the keys they sweep, in order of first appearance.
+  std::vector<std::vector<std::string>> sweeps;
+  std::map<std::vector<std::string>, std::vector<const InspectedPoint*>> members;
+  for (const InspectedPoint& p : in.points) {
+    std::vector<std::string> keys;
+    for (const auto& kv : p.swept) keys.push_back(kv.first);
+    if (!members.count(keys)) sweeps.push_back(keys);
+    members[keys].push_back(&p);
+  }
+  for (const auto& keys : sweeps) {
+    const auto& points = members[keys];
+    std::string label;
+    for (const std::string& k : keys) label += (label.empty() ? "" : ", ") + k;
+    const std::string suffix = keys.empty() ? "" : " by " + label;
+    PrintTable("Range errors" + suffix + " (mm)", keys, points, false, h.error_thresholds_m, out);
+    bool any_position = false;
+    for (const InspectedPoint* p : points)
+      for (const SummaryRow& r : p->rows) any_position |= r.position.n > 0 || r.position.n_failed > 0;
+    if (any_position)
+      PrintTable("Position errors" + suffix + " (mm)", keys, points, true, h.error_thresholds_m, out);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------- JSON
+
+std::string JsonString(const std::string& s) {
+  std::string out = "\"";
+  for (unsigned char c : s) {
+    switch (c) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      default:
+        if (c < 0x20) {
+          char text[8];
+          std::snprintf(text, sizeof(text), "\\u%04x", c);
+          out += text;
+        } else {
+          out += static_cast<char>(c);
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string JsonNumber(double v) {
+  if (!std::isfinite(v)) return "null";
+  char text[64];
+  const auto r = std::to_chars(text, text + sizeof(text), v);
+  return std::string(text, r.ptr);
+}
+
+std::string JsonStatistics(const ErrorStatistics& s) {
+  std::ostringstream o;
+  o << "{\"n\": " << s.n << ", \"n_failed\": " << s.n_failed;
+  const std::pair<const char*, double> fields[] = {
+      {"bias_mm", s.bias_m},     {"std_mm", s.std_m}, {"rmse_mm", s.rmse_m}, {"mean_abs_mm", s.mean_abs_m},
+      {"median_mm", s.median_m}, {"p90_mm", s.p90_m}, {"max_mm", s.max_m},   {"sem_mm", s.sem_m}};
+  for (const auto& [name, value] : fields) o << ", \"" << name << "\": " << JsonNumber(value * 1e3);
+  o << ", \"fraction_beyond\": [";
+  for (std::size_t j = 0; j < s.fraction_beyond.size(); ++j)
+    o << (j ? ", " : "") << JsonNumber(s.fraction_beyond[j]);
+  o << "]}";
+  return o.str();
+}
+
+void PrintJson(const std::string& path, const Inspection& in, std::ostream& out) {
+  const RecordHeader& h = in.header;
+  out << "{\n  \"file\": " << JsonString(path) << ",\n  \"format_version\": " << kRecordFormatVersion
+      << ",\n  \"upsim_version\": " << JsonString(h.upsim_version)
+      << ",\n  \"git_commit\": " << JsonString(h.git_commit)
+      << ",\n  \"created_utc\": " << JsonString(h.created_utc) << ",\n  \"seed\": " << h.seed
+      << ",\n  \"scene_path\": " << JsonString(h.scene_path) << ",\n  \"total_points\": " << h.total_points
+      << ",\n  \"complete_points\": [";
+  for (std::size_t i = 0; i < in.complete.size(); ++i) out << (i ? ", " : "") << in.complete[i];
+  out << "],\n  \"thresholds_mm\": [";
+  for (std::size_t j = 0; j < h.error_thresholds_m.size(); ++j)
+    out << (j ? ", " : "") << JsonNumber(h.error_thresholds_m[j] * 1e3);
+  out << "],\n  \"points\": [";
+  for (std::size_t i = 0; i < in.points.size(); ++i) {
+    const InspectedPoint& p = in.points[i];
+    out << (i ? "," : "") << "\n    {\"index\": " << p.index << ", \"swept\": {";
+    for (std::size_t k = 0; k < p.swept.size(); ++k) {
+      const auto& [key, value] = p.swept[k];
+      out << (k ? ", " : "") << JsonString(key) << ": " << (IsNumber(value) ? value : JsonString(value));
+    }
+    out << "}, \"estimators\": [";
+    for (std::size_t e = 0; e < p.rows.size(); ++e) {
+      const SummaryRow& r = p.rows[e];
+      out << (e ? "," : "") << "\n      {\"name\": " << JsonString(r.estimator)
+          << ",\n       \"range\": " << JsonStatistics(r.range)
+          << ",\n       \"position\": " << JsonStatistics(r.position) << "}";
+    }
+    out << "]}";
+  }
+  out << "\n  ]\n}\n";
+}
+
+}  // namespace
+
+int InspectRecord(const std::string& path, bool json, std::ostream& out, std::ostream& err) {
+  Inspection in;
+  try {
+    in = Gather(path);
+  } catch (const UpsimError& e) {
+    err << "upsim inspect: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {  // e.g. std::bad_alloc on absurd sizes in a corrupt file
+    err << "upsim inspect: " << path << ": cannot read the record (" << e.what() << ")\n";
+    return 2;
+  }
+  std::ostringstream text;  // nothing reaches out unless everything was read
+  if (json) {
+    PrintJson(path, in, text);
+  } else {
+    PrintText(path, in, text);
+  }
+  out << text.str();
+  return 0;
+}
+
+int InspectRecord(const std::string& path, bool json, std::ostream& out) {
+  return InspectRecord(path, json, out, std::cerr);
+}
+
+}  // namespace upsim::engine
