@@ -3,8 +3,11 @@
 #include "engine/record.h"
 
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <filesystem>
@@ -502,4 +505,62 @@ TEST_CASE("Missing, garbage, truncated and foreign files give a clean error", "[
     file.Root().SetAttribute("title", std::string("not ours"));
   }
   CHECK_THROWS_WITH(RecordReader::Open(foreign), Catch::Contains("not an upsim record"));
+}
+
+TEST_CASE("A run killed with SIGKILL at arbitrary moments resumes to the uninterrupted file",
+          "[record][kill]") {
+  constexpr int kPoints = 10;
+  const RecordHeader header = Header(kPoints);
+  const auto run = [&](const std::string& path, bool resume) {
+    RecordWriter writer = resume && fs::exists(path)
+                              ? RecordWriter::OpenForResume(path, header, FastOptions())
+                              : RecordWriter::Create(path, header, [] {
+                                  RecordWriterOptions o = FastOptions();
+                                  o.force = true;
+                                  return o;
+                                }());
+    for (int k = 0; k < kPoints; ++k)
+      if (!writer.IsComplete(k)) writer.WritePoint(MakePoint(k, 400));
+  };
+  const std::string whole = TestPath("kill_whole.h5");
+  const auto t0 = std::chrono::steady_clock::now();
+  run(whole, false);
+  const double whole_us = 1e6 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string expected = ReadBytes(whole);
+
+  upsim::RngStream rng({3, 0, 0, 0, upsim::RngPurpose::kTest, 0});
+  int interrupted = 0, midway = 0;
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    const std::string path = TestPath("killed_" + std::to_string(attempt) + ".h5");
+    const pid_t child = fork();
+    REQUIRE(child >= 0);
+    if (child == 0) {
+      try {
+        run(path, false);
+      } catch (...) {
+        _exit(3);
+      }
+      _exit(0);
+    }
+    const int delay_us = static_cast<int>(rng.Uniform(0.0, 1.2 * whole_us));  // anywhere in a run
+    usleep(static_cast<useconds_t>(delay_us));
+    kill(child, SIGKILL);
+    int status = 0;
+    waitpid(child, &status, 0);
+    INFO("attempt " << attempt << ", killed after " << delay_us << " us");
+    if (WIFSIGNALED(status)) ++interrupted;
+    if (fs::exists(path)) {
+      // Whatever the moment, the file opens and holds a prefix of complete points.
+      RecordReader reader = RecordReader::Open(path);
+      const std::vector<int> done = reader.CompletedPoints();
+      if (!done.empty() && done.size() < kPoints) ++midway;
+      for (std::size_t i = 0; i < done.size(); ++i) CHECK(done[i] == static_cast<int>(i));
+      for (int k : done) reader.ReadPoint(k);
+      CHECK(reader.ReadSummary().size() == 2 * done.size());
+    }
+    run(path, true);
+    CHECK(ReadBytes(path) == expected);
+  }
+  CHECK(interrupted >= 3);  // most attempts really were interrupted
+  CHECK(midway >= 1);       // and some after a few points
 }
