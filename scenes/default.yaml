@@ -27,7 +27,7 @@ waveforms:
 access: {scheme: orthogonal_chirp, waveform: base}   # member i to transmitter i (15 ms each)
 noise: {snr_db: 10, reference: record}
 estimators:
-  - {name: cc_ep, type: xcorr, refine: parabolic, earliest_peak: 0.7}
+  - {name: cc_ep, type: xcorr, refine: parabolic, earliest_peak: 0.8}   # 0.8, not 0.7: a 15 ms member repeats its 5 ms chirp 3 times, so its autocorrelation has lobes of 2/3 at +-5 ms
 positioning: {architecture: passive, loss: none, mirror: inside}
 trials: 200
 seed: 1

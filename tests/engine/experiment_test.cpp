@@ -62,7 +62,7 @@ access: {scheme: orthogonal_chirp, waveform: base}
 noise: {snr_db: 0, reference: record}
 multipath: {model: random_echoes, count: 2, reflection: 0.5, min_separation_s: 0.0002, max_excess_delay_s: 0.002}
 estimators:
-  - {name: cc, type: xcorr, refine: parabolic, earliest_peak: 0.7}
+  - {name: cc, type: xcorr, refine: parabolic, earliest_peak: 0.8}
 positioning: {architecture: passive}
 trials: 12
 seed: 7
