@@ -49,6 +49,9 @@ struct Geometry {
 struct CleanData {
   std::vector<Signal> records;             // per receiver
   std::vector<std::vector<Signal>> links;  // [rx][tx]
+  // The links trimmed to where they are above 1e-12 of their peak: the sources of random echoes
+  // (a delayed copy costs in proportion to its length; what is cut changes a record by < 1e-12).
+  std::vector<std::vector<Signal>> echo_sources;
   std::vector<double> tof_s, distance_m;   // [rx * X + tx]
   std::vector<double> sigma;               // per receiver
   std::vector<double> two_e_over_n0, crlb_carrier_s, crlb_envelope_s;  // [rx * X + tx]
@@ -113,7 +116,8 @@ class Progress {
 class PointRunner {
  public:
   PointRunner(const PreparedPoint& pp, int index, std::uint64_t seed, std::int64_t trials_per_place, int block)
-      : pp_(pp), scene_(pp.scene), plan_(pp.plan), index_(index), seed_(seed), block_(block) {
+      : pp_(pp), scene_(pp.scene), plan_(pp.plan), index_(index), seed_(seed), block_(block),
+        kernel_(pp.plan.sample_rate_hz, pp.plan.propagation.passband_hz) {
     n_tx_ = static_cast<int>(scene_.transmitters.size());
     n_rx_ = static_cast<int>(scene_.receivers.size());
     places_ = 1;
@@ -225,6 +229,10 @@ class PointRunner {
         }
       }
       AddFeedthrough(rx, &rec);
+      if (scene_.multipath.enabled) {
+        c.echo_sources.emplace_back();
+        for (int tx = 0; tx < n_tx_; ++tx) c.echo_sources.back().push_back(Trim(c.links[rx][tx], 1e-12));
+      }
       c.sigma[rx] = NoiseSigma(rx, rec, c);
       for (int tx = 0; tx < n_tx_; ++tx) {
         const auto crlb = positioning::TimeDelayCrlb(c.links[rx][tx], c.sigma[rx]);
@@ -237,6 +245,20 @@ class PointRunner {
     return c;
   }
 
+  static Signal Trim(const Signal& s, double relative) {
+    double peak = 0;
+    for (double v : s.samples) peak = std::max(peak, std::abs(v));
+    const double floor = peak * relative;
+    size_t first = 0, last = s.samples.size();
+    while (first < last && std::abs(s.samples[first]) <= floor) ++first;
+    while (last > first && std::abs(s.samples[last - 1]) <= floor) --last;
+    Signal t;
+    t.sample_rate_hz = s.sample_rate_hz;
+    t.start_s = s.start_s + first / s.sample_rate_hz;
+    t.samples.assign(s.samples.begin() + first, s.samples.begin() + last);
+    return t;
+  }
+
   // Pullano's electrical "pulse": the drive coupled into the receiver, gain x emission delayed by
   // the transmitter's start plus delay_s.
   void AddFeedthrough(int rx, Signal* rec) const {
@@ -246,7 +268,7 @@ class PointRunner {
       Signal e = plan_.transmitters[tx].emission;
       const double delay = e.start_s + f.delay_s;
       e.start_s = 0;
-      acoustics::AddDelayedCopy(e, delay, f.gain, rec);
+      acoustics::AddDelayedCopy(kernel_, e, delay, f.gain, rec);
     }
   }
 
@@ -355,7 +377,8 @@ class PointRunner {
         eo.max_excess_delay_s = scene_.multipath.max_excess_delay_s;
         for (int tx = 0; tx < n_tx_; ++tx) {
           RngStream rng(RngKey{seed_, pt, 0, un, RngPurpose::kEchoes, static_cast<std::uint64_t>(rx * n_tx_ + tx)});
-          for (double d : DrawEchoDelays(eo, &rng)) acoustics::AddDelayedCopy(c.links[rx][tx], d, eo.reflection, &rec);
+          for (double d : DrawEchoDelays(eo, &rng))
+            acoustics::AddDelayedCopy(kernel_, c.echo_sources[rx][tx], d, eo.reflection, &rec);
         }
       }
       if (scene_.noise.jitter_s > 0) {
@@ -364,7 +387,7 @@ class PointRunner {
         const double j = rng.Normal(0.0, scene_.noise.jitter_s);
         Signal shifted = rec;
         std::fill(shifted.samples.begin(), shifted.samples.end(), 0.0);
-        acoustics::AddDelayedCopy(rec, -j, 1.0, &shifted);
+        acoustics::AddDelayedCopy(kernel_, rec, -j, 1.0, &shifted);
         rec = std::move(shifted);
       }
       RngStream noise(RngKey{seed_, pt, 0, un, RngPurpose::kNoise, static_cast<std::uint64_t>(rx)});
@@ -468,6 +491,7 @@ class PointRunner {
   std::vector<Geometry> geometries_;
   std::vector<int> geometry_of_trial_;
   std::vector<std::shared_ptr<CleanData>> clean_;
+  acoustics::FractionalDelayKernel kernel_;  // made once: every delayed copy of the point uses it
   std::vector<std::vector<std::vector<std::shared_ptr<positioning::TofEstimator>>>> estimators_;  // [e][rx][tx]
 };
 
