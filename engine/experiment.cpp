@@ -17,6 +17,7 @@
 #include "engine/channel.h"
 #include "engine/core/errors.h"
 #include "engine/core/rng.h"
+#include "engine/core/units.h"
 #include "engine/plan.h"
 #include "engine/prepare.h"
 #include "engine/record.h"
@@ -126,6 +127,14 @@ class PointRunner {
     trials_per_place_ = trials_per_place;
     n_trials_ = places_ * trials_per_place;
     arch_ = scene_.positioning.architecture;
+    pulse_echo_ = !scene_.reflectors.empty();
+    if (pulse_echo_) {
+      filtered_.assign(n_rx_, std::vector<Signal>(n_tx_));
+      for (int rx = 0; rx < n_rx_; ++rx)
+        for (int tx = 0; tx < n_tx_; ++tx)
+          filtered_[rx][tx] = FilterThroughTransducers(plan_.transmitters[tx].emission, plan_.transmitters[tx].transducer,
+                                                       plan_.receivers[rx].transducer);
+    }
     n_targets_ = arch_ == Architecture::kPassive ? n_rx_ : arch_ == Architecture::kActive ? n_tx_ : 0;
   }
 
@@ -222,6 +231,7 @@ class PointRunner {
         c.links[rx][tx] = prop.RenderLink(rx, tx);
         c.tof_s[rx * n_tx_ + tx] = prop.DirectDelay_s(rx, tx);
         c.distance_m[rx * n_tx_ + tx] = prop.DirectDistance_m(rx, tx);
+        if (pulse_echo_) AddReflectorEchoes(g, rx, tx, prop, &c);
         if (tx == 0) {
           rec = c.links[rx][tx];
         } else {
@@ -257,6 +267,55 @@ class PointRunner {
     t.start_s = s.start_s + first / s.sample_rate_hz;
     t.samples.assign(s.samples.begin() + first, s.samples.begin() + last);
     return t;
+  }
+
+  // Pulse-echo reflectors. Each reflector adds one echo per link: the emission through both band
+  // models, delayed by the reflected path over c, with spreading, the reflection coefficient,
+  // both directivities (at the departure and arrival directions of the reflected ray, at the
+  // models' directivity frequency) and air absorption at the transmitter's nominal centre frequency
+  // (one number per echo: an approximation; the room's own images use the full band).
+  //   plane: the mirror image of the transmitter, gain reflection / (4 pi |image - rx|);
+  //   point: gain reflection x (1 m / d2) / (4 pi d1), d1 = |q - tx|, d2 = |rx - q|.
+  // With reflectors the truth is the echo of the first reflector: tof_s = (d1 + d2) / c and
+  // distance_m = (d1 + d2) / 2 (pulse-echo: the estimated distance is c TOF / 2).
+  void AddReflectorEchoes(const Geometry& g, int rx, int tx, const acoustics::Propagator& prop, CleanData* c) const {
+    const Vec3& t = g.tx[tx];
+    const Vec3& r = g.rx[rx];
+    const double speed = plan_.speed_of_sound_m_s;
+    for (size_t k = 0; k < scene_.reflectors.size(); ++k) {
+      const ReflectorSpec& ref = scene_.reflectors[k];
+      Vec3 hit;  // where the reflected ray turns
+      double path = 0, gain = 0;
+      if (ref.type == ReflectorType::kPlane) {
+        const Vec3 n = ref.normal.normalized();
+        const Vec3 image = t - 2.0 * (t - ref.position_m).dot(n) * n;
+        path = (r - image).norm();
+        const double denom = (r - image).dot(n);
+        const double u = std::abs(denom) > 0 ? (ref.position_m - image).dot(n) / denom : 0.5;
+        hit = image + u * (r - image);
+        gain = ref.reflection / (4 * kPi * path);
+      } else {
+        hit = ref.position_m;
+        const double d1 = (hit - t).norm(), d2 = (r - hit).norm();
+        path = d1 + d2;
+        gain = ref.reflection / (4 * kPi * d1 * d2);
+      }
+      const auto directivity = [](const acoustics::TransducerModel& m, const std::optional<Vec3>& facing,
+                                  const Vec3& dir) {
+        if (!facing || facing->norm() == 0 || dir.norm() == 0) return 1.0;
+        const double cosang = std::clamp(dir.dot(*facing) / (dir.norm() * facing->norm()), -1.0, 1.0);
+        return m.DirectivityGain(std::acos(cosang), m.DirectivityFrequencyHz());
+      };
+      gain *= directivity(plan_.transmitters[tx].transducer, scene_.transmitters[tx].facing, hit - t);
+      gain *= directivity(plan_.receivers[rx].transducer, scene_.receivers[rx].facing, hit - r);
+      gain *= prop.medium().AbsorptionFactor(plan_.transmitters[tx].nominal_center_hz, path);
+      gain *= prop.LinkScale(rx, tx);
+      acoustics::AddDelayedCopy(kernel_, filtered_[rx][tx], path / speed, gain, &c->links[rx][tx]);
+      if (k == 0) {
+        c->tof_s[rx * n_tx_ + tx] = path / speed;
+        c->distance_m[rx * n_tx_ + tx] = path / 2;
+      }
+    }
   }
 
   // Pullano's electrical "pulse": the drive coupled into the receiver, gain x emission delayed by
@@ -399,7 +458,7 @@ class PointRunner {
           const std::size_t l = base + rx * n_tx_ + tx;
           er.status[l] = static_cast<std::int32_t>(est.status);
           er.tof_s[l] = est.status == positioning::TofStatus::kOk ? est.tof_s : kNaN;
-          if (n_targets_ == 0) er.distance_m[l] = er.tof_s[l] * plan_.speed_of_sound_m_s;
+          if (n_targets_ == 0) er.distance_m[l] = er.tof_s[l] * plan_.speed_of_sound_m_s * (pulse_echo_ ? 0.5 : 1.0);
         }
       }
     }
@@ -492,6 +551,8 @@ class PointRunner {
   std::vector<int> geometry_of_trial_;
   std::vector<std::shared_ptr<CleanData>> clean_;
   acoustics::FractionalDelayKernel kernel_;  // made once: every delayed copy of the point uses it
+  bool pulse_echo_ = false;                  // reflectors present: truth is the first echo
+  std::vector<std::vector<Signal>> filtered_;  // [rx][tx] emission through both band models
   std::vector<std::vector<std::vector<std::shared_ptr<positioning::TofEstimator>>>> estimators_;  // [e][rx][tx]
 };
 

@@ -206,3 +206,42 @@ seed: 3
   CHECK(rmse > 0.7 * crlb);  // an estimator cannot beat the bound by much (sampling spread ~8 %)
   CHECK(std::abs(bias) < crlb / 5);
 }
+
+TEST_CASE("Pulse-echo: a plane reflector's echo gives the distance c TOF / 2 once the crosstalk is blanked",
+          "[experiment]") {
+  // Transmitter and receiver 2 cm apart, 0.3 m from a plane reflector: the echo path is
+  // 2 sqrt(0.3^2 + 0.01^2) = 0.60033 m, so the true pulse-echo distance is 0.300167 m.
+  const char* text = R"(upsim: 1
+name: pulse_echo
+sample_rate_hz: 500000
+duration_s: 0.01
+room: {size_m: [3, 3, 3], reflection: 0}
+propagation: {model: direct}
+transmitters:
+  - {id: T1, position_m: [1, 1.49, 1.5], transducer: ideal, waveform: b}
+receivers:
+  - {id: R1, position_m: [1, 1.51, 1.5], transducer: ideal}
+reflectors:
+  - {id: wall, type: plane, position_m: [1.3, 1.5, 1.5], normal: [1, 0, 0], reflection: 0.9}
+waveforms:
+  b: {type: tone_burst, frequency_hz: 40000, n_cycles: 10, taper: hann}
+noise: {snr_db: 20}
+estimators:
+  - {name: blanked, type: xcorr, refine: parabolic, blanking_s: 0.0015}
+  - {name: open, type: xcorr, refine: parabolic}
+positioning: {architecture: range_only}
+trials: 40
+)";
+  const std::string scene = WriteScene("pulse_echo.yaml", text);
+  RunOptions o = Options(scene, TempPath("pulse_echo.h5"));
+  REQUIRE(Run(o) == 0);
+  const PointResult p = RecordReader::Open(o.output_path).ReadPoint(0);
+  const double truth = std::sqrt(0.3 * 0.3 + 0.01 * 0.01);
+  for (int n = 0; n < p.trials; ++n) {
+    REQUIRE(p.truth_distance_m[n] == Approx(truth).epsilon(1e-12));
+    REQUIRE(p.truth_tof_s[n] * p.speed_of_sound_m_s / 2 == Approx(truth).epsilon(1e-12));
+    CHECK(std::abs(p.estimators[0].distance_m[n] - truth) < 2e-4);
+    // Without blanking the 2 cm crosstalk wins: half of 2 cm.
+    CHECK(p.estimators[1].distance_m[n] == Approx(0.01).margin(1e-3));
+  }
+}
