@@ -97,8 +97,8 @@ std::vector<ImageSource> ComputeImageSources(const ShoeboxRoom& room, const Vec3
   std::string error;
   if (!room.IsValid(&error) || !options.IsValid(&error)) throw UpsimError("ComputeImageSources: " + error);
   const double c = options.speed_of_sound_m_s;
-  const double r_max = std::isfinite(options.max_delay_s) ? c * options.max_delay_s
-                                                         : std::numeric_limits<double>::infinity();
+  const double r_max =
+      std::isfinite(options.max_delay_s) ? c * options.max_delay_s : std::numeric_limits<double>::infinity();
   const double r2_max = r_max * r_max;
   const int n_max = options.max_order;  // -1: none
   const Vec3& L = room.size_m;

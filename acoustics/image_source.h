@@ -49,13 +49,13 @@ struct ImageSourceOptions {
 };
 
 struct ImageSource {
-  Vec3 position_m = Vec3::Zero();       // image position in the room frame
-  int order = 0;                        // total number of reflections
-  std::array<int, 6> wall_hits = {};    // reflections on each wall [x0, x1, y0, y1, z0, z1]
-  double reflection = 1.0;              // prod_w beta_w^wall_hits[w]
-  double path_m = 0.0;                  // |image - receiver|
-  double delay_s = 0.0;                 // path_m / c, from the emission instant
-  double gain = 0.0;                    // reflection / (4 pi path_m)
+  Vec3 position_m = Vec3::Zero();     // image position in the room frame
+  int order = 0;                      // total number of reflections
+  std::array<int, 6> wall_hits = {};  // reflections on each wall [x0, x1, y0, y1, z0, z1]
+  double reflection = 1.0;            // prod_w beta_w^wall_hits[w]
+  double path_m = 0.0;                // |image - receiver|
+  double delay_s = 0.0;               // path_m / c, from the emission instant
+  double gain = 0.0;                  // reflection / (4 pi path_m)
 };
 
 // Every image of source_m seen from receiver_m, truncated as above, sorted by delay.

@@ -19,12 +19,12 @@ double SpeedOfSoundCramer(double temperature_c, double relative_humidity_pct, do
   const double p_sv = std::exp(1.2811805e-5 * T * T - 1.9509874e-2 * T + 34.04926034 - 6.3536311e3 / T);
   const double x_w = h * f * p_sv / p;
   const double x_c = co2_mole_fraction;
-  static constexpr double a[16] = {331.5024,   0.603055,  -0.000528,  51.471935, 0.1495874,  -0.000782,
-                                   -1.82e-7,   3.73e-8,   -2.93e-10,  -85.20931, -0.228525,  5.91e-5,
-                                   -2.835149,  -2.15e-13, 29.179762,  0.000486};
+  static constexpr double a[16] = {331.5024,  0.603055,  -0.000528, 51.471935, 0.1495874, -0.000782,
+                                   -1.82e-7,  3.73e-8,   -2.93e-10, -85.20931, -0.228525, 5.91e-5,
+                                   -2.835149, -2.15e-13, 29.179762, 0.000486};
   return a[0] + a[1] * t + a[2] * t * t + (a[3] + a[4] * t + a[5] * t * t) * x_w +
-         (a[6] + a[7] * t + a[8] * t * t) * p + (a[9] + a[10] * t + a[11] * t * t) * x_c +
-         a[12] * x_w * x_w + a[13] * p * p + a[14] * x_c * x_c + a[15] * x_w * p * x_c;
+         (a[6] + a[7] * t + a[8] * t * t) * p + (a[9] + a[10] * t + a[11] * t * t) * x_c + a[12] * x_w * x_w +
+         a[13] * p * p + a[14] * x_c * x_c + a[15] * x_w * p * x_c;
 }
 
 double AirAbsorptionIso9613DbPerM(double frequency_hz, double temperature_c, double relative_humidity_pct,
@@ -74,7 +74,8 @@ bool MediumOptions::IsValid(std::string* error) const {
     return bad("pressure_kpa", pressure_kpa, "must be in [50, 120] kPa");
   if (!std::isfinite(speed_of_sound_m_s) || speed_of_sound_m_s < 0.0 ||
       (speed_of_sound_m_s > 0.0 && (speed_of_sound_m_s < 100.0 || speed_of_sound_m_s > 2000.0)))
-    return bad("speed_of_sound_m_s", speed_of_sound_m_s, "must be 0 (Cramer's formula) or in [100, 2000] m/s");
+    return bad("speed_of_sound_m_s", speed_of_sound_m_s,
+               "must be 0 (Cramer's formula) or in [100, 2000] m/s");
   if (air_absorption != AirAbsorption::kNone && air_absorption != AirAbsorption::kIso9613)
     return bad("air_absorption", static_cast<int>(air_absorption), "must be none or iso9613");
   return true;
@@ -83,10 +84,10 @@ bool MediumOptions::IsValid(std::string* error) const {
 Medium::Medium(const MediumOptions& options) : options_(options) {
   std::string error;
   if (!options.IsValid(&error)) throw UpsimError("Medium: " + error);
-  speed_of_sound_m_s_ = options.speed_of_sound_m_s > 0.0
-                            ? options.speed_of_sound_m_s
-                            : SpeedOfSoundCramer(options.temperature_c, options.relative_humidity_pct,
-                                                 options.pressure_kpa);
+  speed_of_sound_m_s_ =
+      options.speed_of_sound_m_s > 0.0
+          ? options.speed_of_sound_m_s
+          : SpeedOfSoundCramer(options.temperature_c, options.relative_humidity_pct, options.pressure_kpa);
 }
 
 double Medium::absorption_db_per_m(double frequency_hz) const {
@@ -97,7 +98,8 @@ double Medium::absorption_db_per_m(double frequency_hz) const {
 
 NitrogenRelaxation Medium::nitrogen_relaxation() const {
   if (options_.air_absorption == AirAbsorption::kNone) return NitrogenRelaxation{};
-  return Iso9613NitrogenRelaxation(options_.temperature_c, options_.relative_humidity_pct, options_.pressure_kpa);
+  return Iso9613NitrogenRelaxation(options_.temperature_c, options_.relative_humidity_pct,
+                                   options_.pressure_kpa);
 }
 
 double Medium::AbsorptionFactor(double frequency_hz, double distance_m) const {

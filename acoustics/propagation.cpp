@@ -64,7 +64,8 @@ bool PropagationOptions::IsValid(std::string* error) const {
   }
   if (directivity != DirectivityEvaluation::kFrequencyDependent &&
       directivity != DirectivityEvaluation::kCentreFrequency) {
-    s << "propagation.directivity = " << static_cast<int>(directivity) << ": must be frequency_dependent or centre_frequency";
+    s << "propagation.directivity = " << static_cast<int>(directivity)
+      << ": must be frequency_dependent or centre_frequency";
     return Fail(error, s.str());
   }
   if (max_order < -1) {
@@ -91,9 +92,11 @@ bool ValidatePropagation(const PropagationOptions& options, const std::vector<Em
   if (!options.IsValid(error)) return false;
   const Box box{options.room.size_m};
   const double fs = options.sample_rate_hz;
-  auto check_part = [&](const std::string& what, const Vec3& p, const Vec3& facing, const TransducerModel& m) {
+  auto check_part = [&](const std::string& what, const Vec3& p, const Vec3& facing,
+                        const TransducerModel& m) {
     if (!FiniteVec(p) || box.DistanceToNearestWall(p) <= 0.0) {
-      return Fail(error, what + ".position_m = " + FormatVec3(p) + ": must be strictly inside the room (size_m = " +
+      return Fail(error, what + ".position_m = " + FormatVec3(p) +
+                             ": must be strictly inside the room (size_m = " +
                              FormatVec3(options.room.size_m) + "), not on a wall");
     }
     if (!FiniteVec(facing)) return Fail(error, what + ".facing = " + FormatVec3(facing) + ": must be finite");
@@ -113,7 +116,8 @@ bool ValidatePropagation(const PropagationOptions& options, const std::vector<Em
     if (!check_part(what, t.position_m, t.facing, t.transducer)) return false;
     if (t.emission.sample_rate_hz != fs) {
       std::ostringstream s;
-      s << what << ".emission: sample_rate_hz = " << t.emission.sample_rate_hz << " differs from the scene's " << fs;
+      s << what << ".emission: sample_rate_hz = " << t.emission.sample_rate_hz << " differs from the scene's "
+        << fs;
       return Fail(error, s.str());
     }
     if (!std::isfinite(t.emission.start_s) || std::abs(t.emission.start_s) > 1e4) {
@@ -135,7 +139,8 @@ Propagator::Propagator(const PropagationOptions& options, const std::vector<Emit
                        const std::vector<Sensor>& sensors)
     : options_(options), emitters_(emitters), sensors_(sensors), medium_([&] {
         std::string error;
-        if (!ValidatePropagation(options, emitters, sensors, &error)) throw UpsimError("Propagator: " + error);
+        if (!ValidatePropagation(options, emitters, sensors, &error))
+          throw UpsimError("Propagator: " + error);
         return options.medium;
       }()) {
   const double fs = options_.sample_rate_hz;
@@ -189,11 +194,13 @@ Propagator::Propagator(const PropagationOptions& options, const std::vector<Emit
         io.max_order = options_.max_order;
         io.max_delay_s = (n - plan.start_int + pad) / fs;
       }
-      if (io.max_delay_s > 0.0) l.images = ComputeImageSources(options_.room, em.position_m, sensor.position_m, io);
+      if (io.max_delay_s > 0.0)
+        l.images = ComputeImageSources(options_.room, em.position_m, sensor.position_m, io);
       // Directivity per image at each transducer's DirectivityFrequencyHz().
       const bool tx_omni = em.facing.norm() == 0.0 || em.transducer.directivity == Directivity::kOmni;
       const bool rx_omni = sensor.facing.norm() == 0.0 || sensor.transducer.directivity == Directivity::kOmni;
-      const double f_tx = em.transducer.DirectivityFrequencyHz(), f_rx = sensor.transducer.DirectivityFrequencyHz();
+      const double f_tx = em.transducer.DirectivityFrequencyHz(),
+                   f_rx = sensor.transducer.DirectivityFrequencyHz();
       const size_t k_count = l.images.size();
       l.weights.assign(k_count, 1.0);
       l.tx_half_width_s.assign(k_count, 0.0);
@@ -225,10 +232,11 @@ Propagator::Propagator(const PropagationOptions& options, const std::vector<Emit
       // Levels.
       double scale = 1.0;
       if (em.transducer.has_source_level()) {
-        scale *= std::sqrt(2.0) * kReferencePressurePa * DbToAmplitude(em.transducer.source_level_db_spl) * 4.0 *
-                 kPi * 0.3;
+        scale *= std::sqrt(2.0) * kReferencePressurePa * DbToAmplitude(em.transducer.source_level_db_spl) *
+                 4.0 * kPi * 0.3;
       }
-      if (sensor.transducer.has_sensitivity()) scale *= DbToAmplitude(sensor.transducer.sensitivity_db_re_1v_per_pa);
+      if (sensor.transducer.has_sensitivity())
+        scale *= DbToAmplitude(sensor.transducer.sensitivity_db_re_1v_per_pa);
       l.scale = scale;
       // Drive spectrum: emission through both band filters, scaled, with the inverse FFT's 1/N.
       const RealFft& fft = *plan.fft;
@@ -247,13 +255,16 @@ Propagator::Propagator(const PropagationOptions& options, const std::vector<Emit
 
 const Propagator::Link& Propagator::link(int rx, int tx) const {
   if (rx < 0 || rx >= num_receivers() || tx < 0 || tx >= num_transmitters()) {
-    throw UpsimError("Propagator: link (rx " + std::to_string(rx) + ", tx " + std::to_string(tx) + ") out of range");
+    throw UpsimError("Propagator: link (rx " + std::to_string(rx) + ", tx " + std::to_string(tx) +
+                     ") out of range");
   }
   return links_[static_cast<size_t>(rx) * emitters_.size() + tx];
 }
 
 const std::vector<ImageSource>& Propagator::Images(int rx, int tx) const { return link(rx, tx).images; }
-const std::vector<double>& Propagator::DirectivityWeights(int rx, int tx) const { return link(rx, tx).weights; }
+const std::vector<double>& Propagator::DirectivityWeights(int rx, int tx) const {
+  return link(rx, tx).weights;
+}
 double Propagator::LinkScale(int rx, int tx) const { return link(rx, tx).scale; }
 
 double Propagator::DirectDistance_m(int rx, int tx) const {
@@ -328,7 +339,8 @@ Signal Propagator::RenderLink(int rx, int tx) const {
 }
 
 Signal Propagator::RenderReceiver(int rx) const {
-  if (rx < 0 || rx >= num_receivers()) throw UpsimError("Propagator: receiver " + std::to_string(rx) + " out of range");
+  if (rx < 0 || rx >= num_receivers())
+    throw UpsimError("Propagator: receiver " + std::to_string(rx) + " out of range");
   Signal record;
   record.sample_rate_hz = options_.sample_rate_hz;
   record.samples.assign(options_.n_samples, 0.0);

@@ -60,7 +60,7 @@ struct Emitter {
   Vec3 position_m = Vec3::Zero();
   Vec3 facing = Vec3::Zero();  // facing axis (any length); zero = omnidirectional
   TransducerModel transducer = IdealTransducer();
-  Signal emission;             // sample_rate_hz must equal PropagationOptions::sample_rate_hz
+  Signal emission;  // sample_rate_hz must equal PropagationOptions::sample_rate_hz
 };
 
 struct Sensor {
@@ -82,11 +82,11 @@ enum class PropagationModel {
 struct PropagationOptions {
   ShoeboxRoom room;
   PropagationModel model = PropagationModel::kImageSource;
-  int max_order = -1;            // -1: every image arriving within the record; else >= 0
+  int max_order = -1;  // -1: every image arriving within the record; else >= 0
   DirectivityEvaluation directivity = DirectivityEvaluation::kFrequencyDependent;
   MediumOptions medium;
-  double sample_rate_hz = 1e6;   // > 0
-  int n_samples = 0;             // > 0: record length
+  double sample_rate_hz = 1e6;  // > 0
+  int n_samples = 0;            // > 0: record length
   // Accuracy band of rendering (see render.h). 0: fs / 8, raised to 1.2 x the highest
   // transducer band edge of the scene when that is higher (at most 0.4 fs).
   double passband_hz = 0.0;
@@ -132,17 +132,17 @@ class Propagator {
  private:
   struct Link {
     std::vector<ImageSource> images;
-    std::vector<double> weights;      // D_tx D_rx per image at the directivity frequencies
+    std::vector<double> weights;  // D_tx D_rx per image at the directivity frequencies
     // Frequency-dependent directivity per image: semicircle half-widths T (s) and scales
     // (1 in front, back_gain behind); T = 0 and scale 1 for omni ends.
     std::vector<double> tx_half_width_s, tx_scale, rx_half_width_s, rx_scale;
-    std::vector<Complex> drive;       // scale * E(f) T_tx(f) T_rx(f) / fft_size, per bin
+    std::vector<Complex> drive;  // scale * E(f) T_tx(f) T_rx(f) / fft_size, per bin
     double scale = 1.0;
   };
-  struct TxPlan {                     // per transmitter: its emission's place on the time axis
-    long start_int = 0;               // floor(start_s fs)
-    double start_frac = 0.0;          // start_s fs - start_int, in [0, 1)
-    int ir_samples = 0;               // rendered impulse-response length
+  struct TxPlan {             // per transmitter: its emission's place on the time axis
+    long start_int = 0;       // floor(start_s fs)
+    double start_frac = 0.0;  // start_s fs - start_int, in [0, 1)
+    int ir_samples = 0;       // rendered impulse-response length
     std::unique_ptr<RealFft> fft;
   };
   const Link& link(int rx, int tx) const;
@@ -154,9 +154,9 @@ class Propagator {
   std::vector<Sensor> sensors_;
   Medium medium_;
   double passband_hz_ = 0.0;
-  int pre_samples_ = 0;               // IR buffer index i holds t = (i - pre) / fs after the emission start
+  int pre_samples_ = 0;  // IR buffer index i holds t = (i - pre) / fs after the emission start
   std::vector<TxPlan> plans_;
-  std::vector<Link> links_;           // rx-major: links_[rx * num_transmitters + tx]
+  std::vector<Link> links_;  // rx-major: links_[rx * num_transmitters + tx]
 };
 
 }  // namespace upsim::acoustics

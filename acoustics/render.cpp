@@ -63,8 +63,8 @@ bool RenderOptions::IsValid(std::string* error) const {
     return Fail(error, s.str());
   }
   if (!std::isfinite(passband_hz) || passband_hz < 0.0 || passband_hz > 0.4 * sample_rate_hz) {
-    s << "passband_hz = " << passband_hz << ": must be 0 (fs / 8) or in (0, 0.4 fs = "
-      << 0.4 * sample_rate_hz << "]";
+    s << "passband_hz = " << passband_hz << ": must be 0 (fs / 8) or in (0, 0.4 fs = " << 0.4 * sample_rate_hz
+      << "]";
     return Fail(error, s.str());
   }
   if (segment_samples < 0 || (segment_samples > 0 && segment_samples < 16)) {
@@ -153,7 +153,7 @@ void RenderLossless(const std::vector<ImageSource>& images, const FractionalDela
 // L(f) = f_N^2 / (f_N^2 + f^2): l(t) = (a / 2) exp(-a |t|), (l * l)(t) = (a / 4)(1 + a |t|) exp(-a |t|),
 // a = 2 pi f_N. Sampled exactly at each sample (the kinks alias at the 1e-9 level), by one
 // forward and one backward recursion over two states; images sorted by arrival position xs.
-// Terms x^3 / 6 and beyond are left out: below 1e-6 for paths up to ~60 m (0.17 s), 2e-4 at
+// Terms x^3 / 6 and beyond are left out: below 1e-6 for paths up to ~45 m (0.13 s), 4e-4 at
 // 340 m, and only at the few bins below ~1 kHz where L(f) is not negligible.
 void AddNitrogenCorrection(const std::vector<ImageSource>& images, const std::vector<int>& order,
                            const std::vector<double>& xs, double gamma_n_inf, double f_n_hz, double fs,
@@ -274,7 +274,6 @@ void RenderAbsorbing(const std::vector<ImageSource>& images, const Medium& mediu
   }
   const double gamma_pb = gamma_main(pb);
 
-
   std::vector<std::vector<double>> trains;
   std::vector<std::vector<Complex>> spectra;
   std::vector<Complex> y_spec(n_bins);
@@ -368,10 +367,12 @@ Signal RenderImpulseResponse(const std::vector<ImageSource>& images, const Mediu
 
 void AddDelayedCopy(const FractionalDelayKernel& kernel, const Signal& in, double delay_s, double gain,
                     Signal* record) {
-  if (!record || in.sample_rate_hz != record->sample_rate_hz || in.sample_rate_hz != kernel.sample_rate_hz()) {
+  if (!record || in.sample_rate_hz != record->sample_rate_hz ||
+      in.sample_rate_hz != kernel.sample_rate_hz()) {
     throw UpsimError("AddDelayedCopy: the signal, the record and the kernel must share one sample rate");
   }
-  if (!std::isfinite(delay_s) || !std::isfinite(gain)) throw UpsimError("AddDelayedCopy: non-finite delay or gain");
+  if (!std::isfinite(delay_s) || !std::isfinite(gain))
+    throw UpsimError("AddDelayedCopy: non-finite delay or gain");
   const double fs = in.sample_rate_hz;
   const long n_in = static_cast<long>(in.samples.size());
   const long n_out = static_cast<long>(record->samples.size());

@@ -19,10 +19,16 @@
 // fs / 2 (no aliasing into the passband); keep signals below passband_hz.
 //
 // Method: without absorption each image adds 2 * half_width taps (cost O(images)). With
-// absorption images are grouped by arrival time into segments; within a segment A(f, d_k) =
-// A(f, d0) exp(-gamma(f) (d_k - d0)) is expanded in a Taylor series in (d_k - d0) to the order
-// that meets the bound, each term rendered as a weighted impulse train and filtered by FFT
-// (overlap-add), so the cost is O(images + segments * FFT).
+// absorption, ISO 9613-1's alpha(f) is split into a smooth part and the nitrogen relaxation's
+// Lorentzian (f_rN ~ 300 Hz, whose impulse response is a millisecond-long low-level tail). The
+// smooth part: images are grouped by arrival time into segments; within a segment
+// A(f, d_k) = A(f, d0) exp(-gamma(f) (d_k - d0)) is expanded in a Taylor series in (d_k - d0)
+// to the order that meets the bound, each term rendered as a weighted impulse train and
+// filtered by FFT (overlap-add). The Lorentzian part is added to second order in
+// x = gamma_N_inf d by two recursive passes over the output (the x^3 / 6 remainder is < 1e-6
+// for paths up to ~45 m, 4e-4 at 340 m, and lives only in the bins below ~1 kHz). Cost O(images + segments x
+// FFT + n_samples): 4x4x4 m, beta 0.6, 0.1 s at 1 MHz (2662 images) takes ~0.7 ms lossless and
+// ~3 ms with absorption, images included (tools/bench/acoustics_bench.cpp).
 #pragma once
 
 #include <string>

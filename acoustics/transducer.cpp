@@ -63,9 +63,12 @@ double TransducerModel::DirectivityGain(double angle_rad, double f_hz) const {
 
 double TransducerModel::DirectivityFrequencyHz() const {
   switch (kind) {
-    case TransducerKind::kResonant: return center_frequency_hz;
-    case TransducerKind::kWideband: return std::sqrt(low_hz * high_hz);
-    default: return 0.0;
+    case TransducerKind::kResonant:
+      return center_frequency_hz;
+    case TransducerKind::kWideband:
+      return std::sqrt(low_hz * high_hz);
+    default:
+      return 0.0;
   }
 }
 
@@ -96,7 +99,8 @@ bool TransducerModel::IsValid(std::string* error) const {
   };
   if (name.empty()) return Fail(error, "transducer: name must not be empty");
   switch (kind) {
-    case TransducerKind::kIdeal: break;
+    case TransducerKind::kIdeal:
+      break;
     case TransducerKind::kResonant:
       if (!std::isfinite(center_frequency_hz) || center_frequency_hz <= 0.0)
         return bad("center_frequency_hz", center_frequency_hz, "must be finite and > 0");
@@ -105,11 +109,14 @@ bool TransducerModel::IsValid(std::string* error) const {
       break;
     case TransducerKind::kWideband:
       if (!std::isfinite(low_hz) || low_hz <= 0.0) return bad("low_hz", low_hz, "must be finite and > 0");
-      if (!std::isfinite(high_hz) || high_hz <= low_hz) return bad("high_hz", high_hz, "must be finite and > low_hz");
+      if (!std::isfinite(high_hz) || high_hz <= low_hz)
+        return bad("high_hz", high_hz, "must be finite and > low_hz");
       break;
-    default: return bad("kind", static_cast<int>(kind), "must be ideal, resonant or wideband");
+    default:
+      return bad("kind", static_cast<int>(kind), "must be ideal, resonant or wideband");
   }
-  if (kind != TransducerKind::kIdeal && (order < 1 || order > 8)) return bad("order", order, "must be in [1, 8]");
+  if (kind != TransducerKind::kIdeal && (order < 1 || order > 8))
+    return bad("order", order, "must be in [1, 8]");
   if (phase != TransducerPhase::kZeroPhase && phase != TransducerPhase::kMinimumPhase)
     return bad("phase", static_cast<int>(phase), "must be zero or minimum");
   if (directivity == Directivity::kPiston) {
@@ -122,8 +129,8 @@ bool TransducerModel::IsValid(std::string* error) const {
   }
   if (!std::isfinite(speed_of_sound_m_s) || speed_of_sound_m_s <= 0.0)
     return bad("speed_of_sound_m_s", speed_of_sound_m_s, "must be finite and > 0");
-  if (std::isinf(source_level_db_spl) || (std::isfinite(source_level_db_spl) &&
-                                          (source_level_db_spl < 0.0 || source_level_db_spl > 200.0)))
+  if (std::isinf(source_level_db_spl) ||
+      (std::isfinite(source_level_db_spl) && (source_level_db_spl < 0.0 || source_level_db_spl > 200.0)))
     return bad("source_level_db_spl", source_level_db_spl, "must be NaN (none) or in [0, 200] dB SPL");
   if (std::isinf(sensitivity_db_re_1v_per_pa) ||
       (std::isfinite(sensitivity_db_re_1v_per_pa) &&
@@ -177,34 +184,54 @@ bool ParseTransducer(const std::string& text, const std::string& origin, Transdu
     if (key == "name") {
       m.name = value;
     } else if (key == "kind") {
-      if (value == "ideal") m.kind = TransducerKind::kIdeal;
-      else if (value == "resonant") m.kind = TransducerKind::kResonant;
-      else if (value == "wideband") m.kind = TransducerKind::kWideband;
-      else return Fail(error, where() + "kind = " + value + ": must be ideal, resonant or wideband");
+      if (value == "ideal")
+        m.kind = TransducerKind::kIdeal;
+      else if (value == "resonant")
+        m.kind = TransducerKind::kResonant;
+      else if (value == "wideband")
+        m.kind = TransducerKind::kWideband;
+      else
+        return Fail(error, where() + "kind = " + value + ": must be ideal, resonant or wideband");
     } else if (key == "phase") {
-      if (value == "zero") m.phase = TransducerPhase::kZeroPhase;
-      else if (value == "minimum") m.phase = TransducerPhase::kMinimumPhase;
-      else return Fail(error, where() + "phase = " + value + ": must be zero or minimum");
+      if (value == "zero")
+        m.phase = TransducerPhase::kZeroPhase;
+      else if (value == "minimum")
+        m.phase = TransducerPhase::kMinimumPhase;
+      else
+        return Fail(error, where() + "phase = " + value + ": must be zero or minimum");
     } else if (key == "directivity") {
-      if (value == "omni") m.directivity = Directivity::kOmni;
-      else if (value == "piston") m.directivity = Directivity::kPiston;
-      else return Fail(error, where() + "directivity = " + value + ": must be omni or piston");
+      if (value == "omni")
+        m.directivity = Directivity::kOmni;
+      else if (value == "piston")
+        m.directivity = Directivity::kPiston;
+      else
+        return Fail(error, where() + "directivity = " + value + ": must be omni or piston");
     } else if (key == "order") {
       double v;
       ok = number(&v);
       if (ok && (v != std::floor(v) || std::isnan(v)))
         return Fail(error, where() + "order = " + value + ": must be an integer");
       if (ok) m.order = static_cast<int>(v);
-    } else if (key == "center_frequency_hz") ok = number(&m.center_frequency_hz);
-    else if (key == "bandwidth_hz") ok = number(&m.bandwidth_hz);
-    else if (key == "low_hz") ok = number(&m.low_hz);
-    else if (key == "high_hz") ok = number(&m.high_hz);
-    else if (key == "piston_radius_m") ok = number(&m.piston_radius_m);
-    else if (key == "back_gain") ok = number(&m.back_gain);
-    else if (key == "source_level_db_spl") ok = number(&m.source_level_db_spl);
-    else if (key == "sensitivity_db_re_1v_per_pa") ok = number(&m.sensitivity_db_re_1v_per_pa);
-    else if (key == "source") m.source += (m.source.empty() ? "" : "\n") + value;
-    else return Fail(error, where() + "unknown key '" + key + "'");
+    } else if (key == "center_frequency_hz")
+      ok = number(&m.center_frequency_hz);
+    else if (key == "bandwidth_hz")
+      ok = number(&m.bandwidth_hz);
+    else if (key == "low_hz")
+      ok = number(&m.low_hz);
+    else if (key == "high_hz")
+      ok = number(&m.high_hz);
+    else if (key == "piston_radius_m")
+      ok = number(&m.piston_radius_m);
+    else if (key == "back_gain")
+      ok = number(&m.back_gain);
+    else if (key == "source_level_db_spl")
+      ok = number(&m.source_level_db_spl);
+    else if (key == "sensitivity_db_re_1v_per_pa")
+      ok = number(&m.sensitivity_db_re_1v_per_pa);
+    else if (key == "source")
+      m.source += (m.source.empty() ? "" : "\n") + value;
+    else
+      return Fail(error, where() + "unknown key '" + key + "'");
     if (!ok) return false;
   }
   if (m.name.empty()) return Fail(error, origin + ": missing key 'name'");
@@ -235,7 +262,8 @@ bool LoadTransducer(const std::string& name, const std::string& data_dir, Transd
   text << f.rdbuf();
   TransducerModel m;
   if (!ParseTransducer(text.str(), path.string(), &m, error)) return false;
-  if (m.name != name) return Fail(error, path.string() + ": name '" + m.name + "' differs from the file name");
+  if (m.name != name)
+    return Fail(error, path.string() + ": name '" + m.name + "' differs from the file name");
   *out = m;
   return true;
 }

@@ -55,12 +55,12 @@ struct TransducerModel {
   double high_hz = 0.0;              // kWideband: upper -3 dB edge, > low_hz
   TransducerPhase phase = TransducerPhase::kZeroPhase;
   Directivity directivity = Directivity::kOmni;
-  double piston_radius_m = 0.0;      // kPiston: > 0
-  double back_gain = 0.0;            // kPiston: [0, 1], gain behind the baffle
-  double speed_of_sound_m_s = 343.0; // for k = 2 pi f / c in the piston pattern (propagation sets it)
+  double piston_radius_m = 0.0;       // kPiston: > 0
+  double back_gain = 0.0;             // kPiston: [0, 1], gain behind the baffle
+  double speed_of_sound_m_s = 343.0;  // for k = 2 pi f / c in the piston pattern (propagation sets it)
   double source_level_db_spl = std::numeric_limits<double>::quiet_NaN();
   double sensitivity_db_re_1v_per_pa = std::numeric_limits<double>::quiet_NaN();
-  std::string source;                // where the numbers come from
+  std::string source;  // where the numbers come from
 
   // Band response at f_hz (f may be negative: H(-f) = conj(H(f))).
   Complex Response(double f_hz) const;

@@ -36,18 +36,22 @@ TEST_CASE("Cramer speed of sound at 0, 20, 30 C against an independent transcrip
   for (double t : {0.0, 20.0, 30.0}) {
     for (double rh : {0.0, 50.0, 100.0}) {
       INFO("t = " << t << " rh = " << rh);
-      CHECK(SpeedOfSoundCramer(t, rh, 101.325) == Approx(CramerReference(t, rh, 101.325, 0.000314)).epsilon(1e-12));
+      CHECK(SpeedOfSoundCramer(t, rh, 101.325) ==
+            Approx(CramerReference(t, rh, 101.325, 0.000314)).epsilon(1e-12));
     }
   }
   // Cramer's zero-frequency speed in dry air (314 ppm CO2) at 0 C: 331.46 m/s.
   CHECK(SpeedOfSoundCramer(0.0, 0.0, 101.325) == Approx(331.46).margin(0.02));
   // About 0.6 m/s per kelvin.
-  const double slope = (SpeedOfSoundCramer(21.0, 50.0, 101.325) - SpeedOfSoundCramer(19.0, 50.0, 101.325)) / 2;
+  const double slope =
+      (SpeedOfSoundCramer(21.0, 50.0, 101.325) - SpeedOfSoundCramer(19.0, 50.0, 101.325)) / 2;
   CHECK(slope == Approx(0.6).margin(0.03));
 }
 
 TEST_CASE("ISO 9613-1 absorption matches the published values at 20 C, 50 %, 101.325 kPa") {
-  struct Row { double f, alpha; };
+  struct Row {
+    double f, alpha;
+  };
   // physics.md values (computed from the ISO formula), dB/m.
   for (Row r : {Row{20e3, 0.524}, Row{30e3, 0.937}, Row{40e3, 1.318}, Row{50e3, 1.661}, Row{60e3, 1.980},
                 Row{80e3, 2.606}, Row{100e3, 3.280}}) {

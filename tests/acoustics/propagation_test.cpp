@@ -4,9 +4,8 @@
 #include <cmath>
 #include <thread>
 
-#include "engine/core/fft.h"
-
 #include "engine/core/errors.h"
+#include "engine/core/fft.h"
 #include "engine/core/units.h"
 
 using namespace upsim;
@@ -85,7 +84,8 @@ TEST_CASE("Direct model, ideal parts: the record is the emission delayed by d / 
   late.emission = BurstSignal(40e3, 100e-6, 1.3e-3 + 0.25e-6);
   const Propagator q(o, {late}, {r});
   const Signal rec2 = q.RenderReceiver(0);
-  for (int i = 0; i < 12000; ++i) ref[i] = Burst(i / kFs - d / c, 40e3, 1.3e-3 + 0.25e-6 + 700e-6, 100e-6) / (4 * kPi * d);
+  for (int i = 0; i < 12000; ++i)
+    ref[i] = Burst(i / kFs - d / c, 40e3, 1.3e-3 + 0.25e-6 + 700e-6, 100e-6) / (4 * kPi * d);
   CHECK(RelativeError(rec2.samples, ref) < 1e-5);
 }
 
@@ -232,7 +232,9 @@ TEST_CASE("Directivity: departure and arrival angles per image") {
   CHECK(t.DirectivityWeights(0, 0)[0] == Approx(m.DirectivityGain(kPi / 6, 40e3)));
 }
 
-TEST_CASE("Frequency-dependent directivity: record spectrum = sum g_k D_tx(th_k, f) D_rx(ph_k, f) e^(-j 2 pi f tau_k)") {
+TEST_CASE(
+    "Frequency-dependent directivity: record spectrum = sum g_k D_tx(th_k, f) D_rx(ph_k, f) e^(-j 2 pi f "
+    "tau_k)") {
   TransducerModel piston = IdealTransducer();
   piston.name = "piston";
   piston.directivity = Directivity::kPiston;
@@ -270,7 +272,8 @@ TEST_CASE("Frequency-dependent directivity: record spectrum = sum g_k D_tx(th_k,
         if ((im.wall_hits[2 * a] + im.wall_hits[2 * a + 1]) % 2) dep[a] = -dep[a];
       const double th = std::acos(dep.normalized().dot(e.facing.normalized()));
       const double ph = std::acos((im.position_m - r.position_m).normalized().dot(r.facing.normalized()));
-      ref += im.gain * m.DirectivityGain(th, f) * m.DirectivityGain(ph, f) * std::polar(1.0, -kTwoPi * f * im.delay_s);
+      ref += im.gain * m.DirectivityGain(th, f) * m.DirectivityGain(ph, f) *
+             std::polar(1.0, -kTwoPi * f * im.delay_s);
     }
     num += std::norm(spec[b] - ref);
     den += std::norm(ref);
@@ -304,7 +307,8 @@ TEST_CASE("Levels: source level at 0.3 m and sensitivity give volts; amplitude f
   r.transducer = rx;
   const Propagator pv(o, {e}, {r});
   CHECK(Peak(pv.RenderReceiver(0).samples) == Approx(p_peak * 1e-3).epsilon(1e-3));
-  CHECK(pv.LinkScale(0, 0) == Approx(std::sqrt(2.0) * 20e-6 * std::pow(10.0, 105 / 20.0) * 4 * kPi * 0.3 * 1e-3));
+  CHECK(pv.LinkScale(0, 0) ==
+        Approx(std::sqrt(2.0) * 20e-6 * std::pow(10.0, 105 / 20.0) * 4 * kPi * 0.3 * 1e-3));
   r.position_m = e.position_m + Vec3(0.6, 0, 0);
   CHECK(Peak(Propagator(o, {e}, {r}).RenderReceiver(0).samples) == Approx(p_peak * 1e-3 / 2).epsilon(1e-3));
 }
@@ -366,14 +370,15 @@ TEST_CASE("Invalid propagation set-ups are refused") {
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.max_order = -3; }));
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.model = static_cast<PropagationModel>(4); }));
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.passband_hz = 0.5e6; }));
-  CHECK(refused([](PropagationOptions& o, E&, S&) { o.directivity = static_cast<DirectivityEvaluation>(3); }));
+  CHECK(
+      refused([](PropagationOptions& o, E&, S&) { o.directivity = static_cast<DirectivityEvaluation>(3); }));
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.room.size_m.x() = -1; }));
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.room.reflection[2] = 1.5; }));
   CHECK(refused([](PropagationOptions& o, E&, S&) { o.medium.relative_humidity_pct = 120; }));
-  CHECK(refused([](PropagationOptions&, E& es, S&) { es[0].position_m = Vec3(5, 1, 1); }));   // outside
-  CHECK(refused([](PropagationOptions&, E& es, S&) { es[0].position_m = Vec3(0, 1, 1); }));   // on a wall
+  CHECK(refused([](PropagationOptions&, E& es, S&) { es[0].position_m = Vec3(5, 1, 1); }));  // outside
+  CHECK(refused([](PropagationOptions&, E& es, S&) { es[0].position_m = Vec3(0, 1, 1); }));  // on a wall
   CHECK(refused([](PropagationOptions&, E& es, S&) { es[0].position_m = Vec3(NAN, 1, 1); }));
-  CHECK(refused([](PropagationOptions&, E&, S& rs) { rs[0].position_m = Vec3(2, 2, 3); }));   // on the ceiling
+  CHECK(refused([](PropagationOptions&, E&, S& rs) { rs[0].position_m = Vec3(2, 2, 3); }));  // on the ceiling
   CHECK(refused([](PropagationOptions&, E&, S& rs) { rs[0].position_m = Vec3(2, -2, 1); }));
   CHECK(refused([](PropagationOptions&, E& es, S&) { es[0].facing = Vec3(INFINITY, 0, 0); }));
   CHECK(refused([](PropagationOptions&, E&, S& rs) { rs[0].facing = Vec3(0, NAN, 0); }));

@@ -20,8 +20,8 @@ struct Scenario {
 
 // Relative L2 error over DFT bins f <= f_max of the rendered response against the analytic
 // H(f) = sum_k g_k A(f, d_k) exp(-j 2 pi f tau_k).
-double SpectralError(const std::vector<ImageSource>& images, const Medium& medium, double fs,
-                     double f_max, double passband_hz) {
+double SpectralError(const std::vector<ImageSource>& images, const Medium& medium, double fs, double f_max,
+                     double passband_hz) {
   double t_last = 0;
   for (const auto& im : images) t_last = std::max(t_last, im.delay_s);
   const int n = static_cast<int>(std::ceil((t_last + 1e-3) * fs));
@@ -137,7 +137,8 @@ TEST_CASE("No hidden latency: an arrival at an integer sample is a unit sample t
   // start_s shifts the window: out[0] is at t = start_s.
   o.start_s = 50e-6;
   const Signal shifted = RenderImpulseResponse({im}, medium, o);
-  for (int i = 0; i + 50 < o.n_samples; ++i) CHECK(shifted.samples[i] == Approx(h.samples[i + 50]).margin(1e-15));
+  for (int i = 0; i + 50 < o.n_samples; ++i)
+    CHECK(shifted.samples[i] == Approx(h.samples[i + 50]).margin(1e-15));
 }
 
 TEST_CASE("Fractional delay kernel: flat to the passband at any fractional position") {

@@ -122,7 +122,11 @@ TEST_CASE("Piston directivity is 2 J1(ka sin th) / (ka sin th)") {
   }
   // -6 dB at u = 2.2152 (+-40 deg for the MA40S4S model), first null at u = 3.8317.
   CHECK(m.DirectivityGain(std::asin(2.2152 / ka), f) == Approx(0.5).margin(1e-4));
-  const TransducerModel wide = [&] { auto w = m; w.piston_radius_m = 0.01; return w; }();
+  const TransducerModel wide = [&] {
+    auto w = m;
+    w.piston_radius_m = 0.01;
+    return w;
+  }();
   const double ka2 = kTwoPi * f / 343.0 * 0.01;
   CHECK(std::abs(wide.DirectivityGain(std::asin(3.8317 / ka2), f)) < 1e-4);
   // Behind the baffle: back_gain times the mirrored front pattern.
@@ -181,17 +185,17 @@ TEST_CASE("Unknown names and malformed model files are refused") {
   CHECK(ParseTransducer("# comment\n" + good + "order 2  # trailing comment\n", "t", &m, &error));
   CHECK(m.order == 2);
   for (const std::string& bad : std::vector<std::string>{
-           good + "colour blue\n",                 // unknown key
-           good + "order two\n",                   // not a number
-           good + "order 2.5\n",                   // not an integer
-           good + "bandwidth_hz 6000\n",           // given twice
-           good + "kind pizza\n",                  // bad enum (and twice)
+           good + "colour blue\n",        // unknown key
+           good + "order two\n",          // not a number
+           good + "order 2.5\n",          // not an integer
+           good + "bandwidth_hz 6000\n",  // given twice
+           good + "kind pizza\n",         // bad enum (and twice)
            std::string("kind resonant\ncenter_frequency_hz 40000\nbandwidth_hz 5000\n"),  // no name
-           std::string("name x\n"),                // no kind
+           std::string("name x\n"),                                                       // no kind
            std::string("name x\nkind resonant\ncenter_frequency_hz 40000\n"),  // bandwidth missing (0)
-           good + "directivity piston\n",          // no radius
+           good + "directivity piston\n",                                      // no radius
            good + "phase sideways\n",
-           good + "source_level_db_spl\n",         // missing value
+           good + "source_level_db_spl\n",  // missing value
            good + "center_frequency_hz inf\n",
        }) {
     INFO(bad);

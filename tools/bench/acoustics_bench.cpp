@@ -12,7 +12,10 @@
 
 #include "acoustics/image_source.h"
 #include "acoustics/medium.h"
+#include "acoustics/propagation.h"
 #include "acoustics/render.h"
+#include "acoustics/transducer.h"
+#include "engine/core/units.h"
 
 using namespace upsim;
 using namespace upsim::acoustics;
@@ -56,6 +59,60 @@ Timing Run(const Medium& medium, int repeats) {
   return t;
 }
 
+// A positioning-like scene: 3 transmitters on the ceiling facing down, 4 receivers at 1 m facing
+// up, MA40S4S at both ends, 5 ms 35-45 kHz chirps, 30 ms records, every image, iso9613.
+void RunPropagator(DirectivityEvaluation mode) {
+  TransducerModel ma;
+  std::string error;
+  if (!LoadTransducer("ma40s4s", std::string(UPSIM_SOURCE_DIR) + "/data/transducers", &ma, &error)) {
+    std::printf("  propagator: %s\n", error.c_str());
+    return;
+  }
+  PropagationOptions o;
+  o.room.size_m = Vec3(4, 4, 3);
+  o.room.reflection.fill(0.6);
+  o.sample_rate_hz = 1e6;
+  o.n_samples = 30000;
+  o.directivity = mode;
+  Signal chirp;
+  chirp.sample_rate_hz = 1e6;
+  for (int i = 0; i < 5000; ++i) {
+    const double t = i / 1e6;
+    chirp.samples.push_back(std::sin(kTwoPi * (35e3 * t + 0.5 * (10e3 / 5e-3) * t * t)));
+  }
+  std::vector<Emitter> tx;
+  for (const Vec3& p : {Vec3(1, 2, 2.9), Vec3(3, 2, 2.9), Vec3(2, 3, 2.9)}) {
+    Emitter e;
+    e.position_m = p;
+    e.facing = Vec3(0, 0, -1);
+    e.transducer = ma;
+    e.emission = chirp;
+    tx.push_back(e);
+  }
+  std::vector<Sensor> rx;
+  for (const Vec3& p : {Vec3(1.5, 1.5, 1), Vec3(2.5, 1.5, 1), Vec3(1.5, 2.5, 1), Vec3(2.5, 2.5, 1)}) {
+    Sensor s;
+    s.position_m = p;
+    s.facing = Vec3(0, 0, 1);
+    s.transducer = ma;
+    rx.push_back(s);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const Propagator prop(o, tx, rx);
+  const auto t1 = std::chrono::steady_clock::now();
+  double energy = 0;
+  for (int r = 0; r < prop.num_receivers(); ++r) energy += prop.RenderReceiver(r).Energy();
+  const auto t2 = std::chrono::steady_clock::now();
+  std::printf(
+      "  propagator, 3 tx x 4 rx, ma40s4s both ends, 30 ms records, %zu images per link, %s directivity:\n"
+      "    construct %.1f ms, render all 4 receivers %.1f ms (%.1f ms per link); energy %.3e V^2\n",
+      prop.Images(0, 0).size(),
+      mode == DirectivityEvaluation::kFrequencyDependent ? "frequency-dependent" : "centre-frequency",
+      std::chrono::duration<double, std::milli>(t1 - t0).count(),
+      std::chrono::duration<double, std::milli>(t2 - t1).count(),
+      std::chrono::duration<double, std::milli>(t2 - t1).count() / 12, energy);
+}
+
 }  // namespace
 
 int main() {
@@ -69,11 +126,14 @@ int main() {
   const Timing b = Run(m_iso, 21);
   std::printf("acoustics bench: 4x4x4 m, beta 0.6, fs 1 MHz, 0.1 s response (100000 samples), 1 thread\n");
   std::printf("  images: %zu (c = %.2f m/s)\n", a.images, m_none.speed_of_sound_m_s());
-  std::printf("  images + render, no absorption: best %.2f ms, median %.2f ms (target 6 ms; "
-              "pyroomacoustics ~12 ms on 2 threads: %.1fx; Habets ~420 ms: %.0fx)\n",
-              a.best_ms, a.median_ms, 12.0 / a.median_ms, 420.0 / a.median_ms);
+  std::printf(
+      "  images + render, no absorption: best %.2f ms, median %.2f ms (target 6 ms; "
+      "pyroomacoustics ~12 ms on 2 threads: %.1fx; Habets ~420 ms: %.0fx)\n",
+      a.best_ms, a.median_ms, 12.0 / a.median_ms, 420.0 / a.median_ms);
   std::printf("  images + render, iso9613:       best %.2f ms, median %.2f ms (%.1fx the lossless time)\n",
               b.best_ms, b.median_ms, b.median_ms / a.median_ms);
   std::printf("  response energy: %.6e (none), %.6e (iso9613)\n", a.checksum, b.checksum);
+  RunPropagator(DirectivityEvaluation::kCentreFrequency);
+  RunPropagator(DirectivityEvaluation::kFrequencyDependent);
   return 0;
 }
