@@ -46,6 +46,38 @@ double Taper(double f, double pb, double f_stop) {
   return b / (a + b);
 }
 
+// The Kaiser window of the fixed design beta, tabulated once per process (thread-safe static
+// initialisation). I0(beta sqrt(v)) = sum_k c_k v^k with c_k = (beta^2 / 4)^k / (k!)^2 is entire
+// in v, so the table (value and slope from the series) interpolates smoothly up to v = 0.
+struct KaiserTable {
+  std::vector<double> w, slope;
+  static const KaiserTable& Get() {
+    static const KaiserTable table;
+    return table;
+  }
+
+ private:
+  KaiserTable() {
+    const double beta = 0.1102 * (kKernelAttenuationDb - 8.7);
+    std::vector<double> c(1, 1.0);
+    for (int k = 1; k < 120; ++k) c.push_back(c.back() * 0.25 * beta * beta / (static_cast<double>(k) * k));
+    const double inv_i0 = 1.0 / BesselI0(beta);
+    w.resize(kWindowTable + 1);
+    slope.resize(kWindowTable + 1);
+    for (int j = 0; j <= kWindowTable; ++j) {
+      const double v = static_cast<double>(j) / kWindowTable;
+      double value = c[0], dv = c[1], vk = 1.0;  // vk = v^(k-1)
+      for (size_t k = 1; k < c.size(); ++k) {
+        value += c[k] * vk * v;
+        if (k > 1) dv += k * c[k] * vk;
+        vk *= v;
+      }
+      w[j] = value * inv_i0;
+      slope[j] = dv * inv_i0 / kWindowTable;  // per table step
+    }
+  }
+};
+
 }  // namespace
 
 bool RenderOptions::IsValid(std::string* error) const {
@@ -86,26 +118,9 @@ FractionalDelayKernel::FractionalDelayKernel(double sample_rate_hz, double passb
   const double length = (kKernelAttenuationDb - 8.0) / (2.285 * dw);
   half_width_ = std::max(2, static_cast<int>(std::ceil(length / 2.0)));
   beta_ = 0.1102 * (kKernelAttenuationDb - 8.7);
-  // I0(beta sqrt(v)) = sum_k c_k v^k with c_k = (beta^2 / 4)^k / (k!)^2: entire in v, so the
-  // table (value and slope from the series) interpolates smoothly up to v = 0 (the window edge).
-  std::vector<double> c(1, 1.0);
-  for (int k = 1; k < 120; ++k) c.push_back(c.back() * 0.25 * beta_ * beta_ / (static_cast<double>(k) * k));
-  const double inv_i0 = 1.0 / BesselI0(beta_);
-  window_.resize(kWindowTable + 1);
-  window_slope_.resize(kWindowTable + 1);
-  for (int j = 0; j <= kWindowTable; ++j) {
-    const double v = static_cast<double>(j) / kWindowTable;
-    double w = 0.0, dw = 0.0, vk = 1.0;
-    for (size_t k = 0; k < c.size(); ++k) {
-      if (k > 0) dw += k * c[k] * (vk / v);
-      w += c[k] * vk;
-      vk *= v;
-      if (j == 0) break;
-    }
-    if (j == 0) dw = c[1];
-    window_[j] = w * inv_i0;
-    window_slope_[j] = dw * inv_i0 / kWindowTable;  // per table step
-  }
+  const KaiserTable& table = KaiserTable::Get();
+  window_ = table.w.data();
+  window_slope_ = table.slope.data();
 }
 
 long FractionalDelayKernel::Taps(double x, double* taps) const {

@@ -76,7 +76,8 @@ class FractionalDelayKernel {
   double beta_;
   // Kaiser window w(v) = I0(beta sqrt(v)) / I0(beta), v = 1 - (t / H)^2, and dw/dv, tabulated
   // on a uniform grid of v for cubic Hermite interpolation (relative error < 1e-11).
-  std::vector<double> window_, window_slope_;
+  const double* window_ = nullptr;  // shared process-wide table (render.cpp)
+  const double* window_slope_ = nullptr;
 };
 
 // Adds the rendered response of images into out[0 .. n_samples) (taps falling outside are
