@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <vector>
 
 #include "acoustics/image_source.h"
@@ -22,8 +23,16 @@ using namespace upsim::acoustics;
 
 namespace {
 
+// CPU time of this thread: the machine is shared, and wall-clock medians include time slices
+// given to other processes (visible as ~4 ms steps under load); CPU time does not.
+double ThreadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
 struct Timing {
-  double best_ms, median_ms;
+  double best_ms, median_ms, cpu_median_ms;
   size_t images;
   double checksum;
 };
@@ -39,16 +48,18 @@ Timing Run(const Medium& medium, int repeats) {
   RenderOptions ro;
   ro.sample_rate_hz = 1e6;
   ro.n_samples = 100000;
-  std::vector<double> times;
+  std::vector<double> times, cpu;
   Timing t{};
   std::vector<double> out(ro.n_samples);
   for (int r = 0; r < repeats; ++r) {
+    const double c0 = ThreadCpuMs();
     const auto t0 = std::chrono::steady_clock::now();
     std::fill(out.begin(), out.end(), 0.0);
     const auto images = ComputeImageSources(room, Vec3(1, 1, 1.5), Vec3(2.5, 3, 1.2), io);
     RenderImpulseResponse(images, medium, ro, out.data());
     const auto t1 = std::chrono::steady_clock::now();
     times.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    cpu.push_back(ThreadCpuMs() - c0);
     t.images = images.size();
     t.checksum = 0;
     for (double v : out) t.checksum += v * v;
@@ -56,6 +67,8 @@ Timing Run(const Medium& medium, int repeats) {
   std::sort(times.begin(), times.end());
   t.best_ms = times.front();
   t.median_ms = times[times.size() / 2];
+  std::sort(cpu.begin(), cpu.end());
+  t.cpu_median_ms = cpu[cpu.size() / 2];
   return t;
 }
 
@@ -123,15 +136,15 @@ int main() {
   const Medium m_none(none), m_iso(iso);
   Run(m_none, 3);  // warm-up (page faults, FFTW plans)
   const Timing a = Run(m_none, 51);
-  const Timing b = Run(m_iso, 21);
+  const Timing b = Run(m_iso, 31);
   std::printf("acoustics bench: 4x4x4 m, beta 0.6, fs 1 MHz, 0.1 s response (100000 samples), 1 thread\n");
   std::printf("  images: %zu (c = %.2f m/s)\n", a.images, m_none.speed_of_sound_m_s());
-  std::printf(
-      "  images + render, no absorption: best %.2f ms, median %.2f ms (target 6 ms; "
-      "pyroomacoustics ~12 ms on 2 threads: %.1fx; Habets ~420 ms: %.0fx)\n",
-      a.best_ms, a.median_ms, 12.0 / a.median_ms, 420.0 / a.median_ms);
-  std::printf("  images + render, iso9613:       best %.2f ms, median %.2f ms (%.1fx the lossless time)\n",
-              b.best_ms, b.median_ms, b.median_ms / a.median_ms);
+  std::printf("  images + render, no absorption: wall best %.2f ms, median %.2f ms; CPU median %.2f ms\n"
+              "    (target 6 ms; pyroomacoustics ~12 ms on 2 threads: %.1fx faster; Habets ~420 ms: %.0fx)\n",
+              a.best_ms, a.median_ms, a.cpu_median_ms, 12.0 / a.cpu_median_ms, 420.0 / a.cpu_median_ms);
+  std::printf("  images + render, iso9613:       wall best %.2f ms, median %.2f ms; CPU median %.2f ms "
+              "(%.1fx the lossless time)\n",
+              b.best_ms, b.median_ms, b.cpu_median_ms, b.cpu_median_ms / a.cpu_median_ms);
   std::printf("  response energy: %.6e (none), %.6e (iso9613)\n", a.checksum, b.checksum);
   RunPropagator(DirectivityEvaluation::kCentreFrequency);
   RunPropagator(DirectivityEvaluation::kFrequencyDependent);
