@@ -106,7 +106,8 @@ std::vector<ImageSource> ComputeImageSources(const ShoeboxRoom& room, const Vec3
 
   std::vector<ImageSource> images;
   const double estimate = EstimateImageCount(room, options);
-  if (estimate < 5e7) images.reserve(static_cast<size_t>(estimate * 0.6) + 8);
+  // Reserve for the typical case only (the estimate is an upper bound, ~1.3x for 0.1 s).
+  images.reserve(static_cast<size_t>(std::min(estimate, 2e5)));
 
   for (int q = 0; q < 2; ++q) {
     const double ax = (1 - 2 * q) * source_m.x() - receiver_m.x();

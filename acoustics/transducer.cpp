@@ -36,7 +36,10 @@ Complex TransducerModel::Response(double f_hz) const {
   // Low-pass to band-pass transform p = (s^2 + w0^2) / (s B) at s = j w gives p = j Omega.
   const double omega = (f * f - fc * fc) / (f * bw);
   if (phase == TransducerPhase::kZeroPhase) {
-    return 1.0 / std::sqrt(1.0 + std::pow(omega * omega, order));
+    const double o2 = omega * omega;
+    double p = o2;
+    for (int i = 1; i < order; ++i) p *= o2;
+    return 1.0 / std::sqrt(1.0 + p);
   }
   // Normalised Butterworth poles p_i = exp(j pi (2i + n - 1) / (2n)), i = 1..n; prod(-p_i) = 1.
   Complex h = 1.0;

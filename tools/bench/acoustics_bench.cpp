@@ -110,20 +110,18 @@ void RunPropagator(DirectivityEvaluation mode) {
     s.transducer = ma;
     rx.push_back(s);
   }
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = ThreadCpuMs();
   const Propagator prop(o, tx, rx);
-  const auto t1 = std::chrono::steady_clock::now();
+  const double t1 = ThreadCpuMs();
   double energy = 0;
   for (int r = 0; r < prop.num_receivers(); ++r) energy += prop.RenderReceiver(r).Energy();
-  const auto t2 = std::chrono::steady_clock::now();
+  const double t2 = ThreadCpuMs();
   std::printf(
       "  propagator, 3 tx x 4 rx, ma40s4s both ends, 30 ms records, %zu images per link, %s directivity:\n"
-      "    construct %.1f ms, render all 4 receivers %.1f ms (%.1f ms per link); energy %.3e V^2\n",
+      "    CPU time: construct %.1f ms, render all 4 receivers %.1f ms (%.1f ms per link); energy %.3e V^2\n",
       prop.Images(0, 0).size(),
       mode == DirectivityEvaluation::kFrequencyDependent ? "frequency-dependent" : "centre-frequency",
-      std::chrono::duration<double, std::milli>(t1 - t0).count(),
-      std::chrono::duration<double, std::milli>(t2 - t1).count(),
-      std::chrono::duration<double, std::milli>(t2 - t1).count() / 12, energy);
+      t1 - t0, t2 - t1, (t2 - t1) / 12, energy);
 }
 
 }  // namespace
