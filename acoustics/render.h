@@ -47,7 +47,7 @@ struct RenderOptions {
   // Band over which the accuracy bound holds; 0: fs / 8. Must be <= 0.4 fs (kernels grow
   // as passband_hz approaches fs / 2).
   double passband_hz = 0.0;
-  // Absorption segment length in samples; 0: automatic (1024).
+  // Absorption segment length in samples; 0: automatic (max(1024, 4 x the filter half-length)).
   int segment_samples = 0;
 
   bool IsValid(std::string* error) const;
