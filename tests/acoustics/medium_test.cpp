@@ -25,6 +25,25 @@ double CramerReference(double t, double rh_pct, double p_kpa, double xc) {
   return c;
 }
 
+// ISO 9613-1 transcribed independently (terms split into classical, O2 and N2 parts).
+struct IsoTerms {
+  double classical, oxygen, nitrogen, fr_n;
+};
+IsoTerms IsoReference(double f, double t_c, double rh, double p_kpa) {
+  const double T = t_c + 273.15, pr = p_kpa / 101.325, tr = T / 293.15;
+  const double psat_ratio = std::pow(10.0, -6.8346 * std::pow(273.16 / T, 1.261) + 4.6151);
+  const double h = rh * psat_ratio / pr;
+  const double fr_o = pr * (24 + 4.04e4 * h * (0.02 + h) / (0.391 + h));
+  const double fr_n =
+      pr * std::pow(tr, -0.5) * (9 + 280 * h * std::exp(-4.170 * (std::pow(tr, -1.0 / 3) - 1)));
+  IsoTerms r;
+  r.classical = 8.686 * f * f * 1.84e-11 / pr * std::sqrt(tr);
+  r.oxygen = 8.686 * f * f * std::pow(tr, -2.5) * 0.01275 * std::exp(-2239.1 / T) / (fr_o + f * f / fr_o);
+  r.nitrogen = 8.686 * f * f * std::pow(tr, -2.5) * 0.1068 * std::exp(-3352.0 / T) / (fr_n + f * f / fr_n);
+  r.fr_n = fr_n;
+  return r;
+}
+
 }  // namespace
 
 TEST_CASE("Cramer speed of sound: published values at 20 C") {
@@ -62,6 +81,28 @@ TEST_CASE("ISO 9613-1 absorption matches the published values at 20 C, 50 %, 101
   // Frequency dependent across a 28-45 kHz band: from 0.86 to 1.49 dB/m.
   CHECK(AirAbsorptionIso9613DbPerM(28e3, 20.0, 50.0, 101.325) == Approx(0.86).margin(0.01));
   CHECK(AirAbsorptionIso9613DbPerM(45e3, 20.0, 50.0, 101.325) == Approx(1.49).margin(0.01));
+}
+
+TEST_CASE("ISO 9613-1 at other temperatures, humidities and pressures; the nitrogen term") {
+  for (double t : {0.0, 10.0, 30.0}) {
+    for (double rh : {10.0, 50.0, 90.0}) {
+      for (double p : {90.0, 101.325}) {
+        for (double f : {500.0, 25e3, 40e3, 60e3, 120e3}) {
+          const IsoTerms ref = IsoReference(f, t, rh, p);
+          INFO("t " << t << " rh " << rh << " p " << p << " f " << f);
+          CHECK(AirAbsorptionIso9613DbPerM(f, t, rh, p) ==
+                Approx(ref.classical + ref.oxygen + ref.nitrogen).epsilon(1e-12));
+          const NitrogenRelaxation n = Iso9613NitrogenRelaxation(t, rh, p);
+          CHECK(n.relaxation_frequency_hz == Approx(ref.fr_n).epsilon(1e-12));
+          CHECK(n.limit_db_per_m * f * f / (n.relaxation_frequency_hz * n.relaxation_frequency_hz + f * f) ==
+                Approx(ref.nitrogen).epsilon(1e-12));
+        }
+      }
+    }
+  }
+  // Drier and colder air absorbs 40 kHz differently: the oxygen relaxation moves (sanity of trends).
+  CHECK(AirAbsorptionIso9613DbPerM(40e3, 20, 10, 101.325) !=
+        Approx(AirAbsorptionIso9613DbPerM(40e3, 20, 50, 101.325)));
 }
 
 TEST_CASE("Medium: Cramer by default, override, absorption switch") {
