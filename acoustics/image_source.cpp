@@ -97,8 +97,8 @@ std::vector<ImageSource> ComputeImageSources(const ShoeboxRoom& room, const Vec3
   std::string error;
   if (!room.IsValid(&error) || !options.IsValid(&error)) throw UpsimError("ComputeImageSources: " + error);
   const double c = options.speed_of_sound_m_s;
-  const double r_max = std::isfinite(options.max_delay_s) ? c * options.max_delay_s
-                                                         : std::numeric_limits<double>::infinity();
+  const double r_max =
+      std::isfinite(options.max_delay_s) ? c * options.max_delay_s : std::numeric_limits<double>::infinity();
   const double r2_max = r_max * r_max;
   const int n_max = options.max_order;  // -1: none
   const Vec3& L = room.size_m;
@@ -106,7 +106,8 @@ std::vector<ImageSource> ComputeImageSources(const ShoeboxRoom& room, const Vec3
 
   std::vector<ImageSource> images;
   const double estimate = EstimateImageCount(room, options);
-  if (estimate < 5e7) images.reserve(static_cast<size_t>(estimate * 0.6) + 8);
+  // Reserve for the typical case only (the estimate is an upper bound, ~1.3x for 0.1 s).
+  images.reserve(static_cast<size_t>(std::min(estimate, 2e5)));
 
   for (int q = 0; q < 2; ++q) {
     const double ax = (1 - 2 * q) * source_m.x() - receiver_m.x();

@@ -46,6 +46,38 @@ double Taper(double f, double pb, double f_stop) {
   return b / (a + b);
 }
 
+// The Kaiser window of the fixed design beta, tabulated once per process (thread-safe static
+// initialisation). I0(beta sqrt(v)) = sum_k c_k v^k with c_k = (beta^2 / 4)^k / (k!)^2 is entire
+// in v, so the table (value and slope from the series) interpolates smoothly up to v = 0.
+struct KaiserTable {
+  std::vector<double> w, slope;
+  static const KaiserTable& Get() {
+    static const KaiserTable table;
+    return table;
+  }
+
+ private:
+  KaiserTable() {
+    const double beta = 0.1102 * (kKernelAttenuationDb - 8.7);
+    std::vector<double> c(1, 1.0);
+    for (int k = 1; k < 120; ++k) c.push_back(c.back() * 0.25 * beta * beta / (static_cast<double>(k) * k));
+    const double inv_i0 = 1.0 / BesselI0(beta);
+    w.resize(kWindowTable + 1);
+    slope.resize(kWindowTable + 1);
+    for (int j = 0; j <= kWindowTable; ++j) {
+      const double v = static_cast<double>(j) / kWindowTable;
+      double value = c[0], dv = c[1], vk = 1.0;  // vk = v^(k-1)
+      for (size_t k = 1; k < c.size(); ++k) {
+        value += c[k] * vk * v;
+        if (k > 1) dv += k * c[k] * vk;
+        vk *= v;
+      }
+      w[j] = value * inv_i0;
+      slope[j] = dv * inv_i0 / kWindowTable;  // per table step
+    }
+  }
+};
+
 }  // namespace
 
 bool RenderOptions::IsValid(std::string* error) const {
@@ -63,8 +95,8 @@ bool RenderOptions::IsValid(std::string* error) const {
     return Fail(error, s.str());
   }
   if (!std::isfinite(passband_hz) || passband_hz < 0.0 || passband_hz > 0.4 * sample_rate_hz) {
-    s << "passband_hz = " << passband_hz << ": must be 0 (fs / 8) or in (0, 0.4 fs = "
-      << 0.4 * sample_rate_hz << "]";
+    s << "passband_hz = " << passband_hz << ": must be 0 (fs / 8) or in (0, 0.4 fs = " << 0.4 * sample_rate_hz
+      << "]";
     return Fail(error, s.str());
   }
   if (segment_samples < 0 || (segment_samples > 0 && segment_samples < 16)) {
@@ -86,26 +118,9 @@ FractionalDelayKernel::FractionalDelayKernel(double sample_rate_hz, double passb
   const double length = (kKernelAttenuationDb - 8.0) / (2.285 * dw);
   half_width_ = std::max(2, static_cast<int>(std::ceil(length / 2.0)));
   beta_ = 0.1102 * (kKernelAttenuationDb - 8.7);
-  // I0(beta sqrt(v)) = sum_k c_k v^k with c_k = (beta^2 / 4)^k / (k!)^2: entire in v, so the
-  // table (value and slope from the series) interpolates smoothly up to v = 0 (the window edge).
-  std::vector<double> c(1, 1.0);
-  for (int k = 1; k < 120; ++k) c.push_back(c.back() * 0.25 * beta_ * beta_ / (static_cast<double>(k) * k));
-  const double inv_i0 = 1.0 / BesselI0(beta_);
-  window_.resize(kWindowTable + 1);
-  window_slope_.resize(kWindowTable + 1);
-  for (int j = 0; j <= kWindowTable; ++j) {
-    const double v = static_cast<double>(j) / kWindowTable;
-    double w = 0.0, dw = 0.0, vk = 1.0;
-    for (size_t k = 0; k < c.size(); ++k) {
-      if (k > 0) dw += k * c[k] * (vk / v);
-      w += c[k] * vk;
-      vk *= v;
-      if (j == 0) break;
-    }
-    if (j == 0) dw = c[1];
-    window_[j] = w * inv_i0;
-    window_slope_[j] = dw * inv_i0 / kWindowTable;  // per table step
-  }
+  const KaiserTable& table = KaiserTable::Get();
+  window_ = table.w.data();
+  window_slope_ = table.slope.data();
 }
 
 long FractionalDelayKernel::Taps(double x, double* taps) const {
@@ -153,7 +168,7 @@ void RenderLossless(const std::vector<ImageSource>& images, const FractionalDela
 // L(f) = f_N^2 / (f_N^2 + f^2): l(t) = (a / 2) exp(-a |t|), (l * l)(t) = (a / 4)(1 + a |t|) exp(-a |t|),
 // a = 2 pi f_N. Sampled exactly at each sample (the kinks alias at the 1e-9 level), by one
 // forward and one backward recursion over two states; images sorted by arrival position xs.
-// Terms x^3 / 6 and beyond are left out: below 1e-6 for paths up to ~60 m (0.17 s), 2e-4 at
+// Terms x^3 / 6 and beyond are left out: below 1e-6 for paths up to ~45 m (0.13 s), 4e-4 at
 // 340 m, and only at the few bins below ~1 kHz where L(f) is not negligible.
 void AddNitrogenCorrection(const std::vector<ImageSource>& images, const std::vector<int>& order,
                            const std::vector<double>& xs, double gamma_n_inf, double f_n_hz, double fs,
@@ -274,7 +289,6 @@ void RenderAbsorbing(const std::vector<ImageSource>& images, const Medium& mediu
   }
   const double gamma_pb = gamma_main(pb);
 
-
   std::vector<std::vector<double>> trains;
   std::vector<std::vector<Complex>> spectra;
   std::vector<Complex> y_spec(n_bins);
@@ -368,10 +382,12 @@ Signal RenderImpulseResponse(const std::vector<ImageSource>& images, const Mediu
 
 void AddDelayedCopy(const FractionalDelayKernel& kernel, const Signal& in, double delay_s, double gain,
                     Signal* record) {
-  if (!record || in.sample_rate_hz != record->sample_rate_hz || in.sample_rate_hz != kernel.sample_rate_hz()) {
+  if (!record || in.sample_rate_hz != record->sample_rate_hz ||
+      in.sample_rate_hz != kernel.sample_rate_hz()) {
     throw UpsimError("AddDelayedCopy: the signal, the record and the kernel must share one sample rate");
   }
-  if (!std::isfinite(delay_s) || !std::isfinite(gain)) throw UpsimError("AddDelayedCopy: non-finite delay or gain");
+  if (!std::isfinite(delay_s) || !std::isfinite(gain))
+    throw UpsimError("AddDelayedCopy: non-finite delay or gain");
   const double fs = in.sample_rate_hz;
   const long n_in = static_cast<long>(in.samples.size());
   const long n_out = static_cast<long>(record->samples.size());

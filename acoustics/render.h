@@ -19,10 +19,16 @@
 // fs / 2 (no aliasing into the passband); keep signals below passband_hz.
 //
 // Method: without absorption each image adds 2 * half_width taps (cost O(images)). With
-// absorption images are grouped by arrival time into segments; within a segment A(f, d_k) =
-// A(f, d0) exp(-gamma(f) (d_k - d0)) is expanded in a Taylor series in (d_k - d0) to the order
-// that meets the bound, each term rendered as a weighted impulse train and filtered by FFT
-// (overlap-add), so the cost is O(images + segments * FFT).
+// absorption, ISO 9613-1's alpha(f) is split into a smooth part and the nitrogen relaxation's
+// Lorentzian (f_rN ~ 300 Hz, whose impulse response is a millisecond-long low-level tail). The
+// smooth part: images are grouped by arrival time into segments; within a segment
+// A(f, d_k) = A(f, d0) exp(-gamma(f) (d_k - d0)) is expanded in a Taylor series in (d_k - d0)
+// to the order that meets the bound, each term rendered as a weighted impulse train and
+// filtered by FFT (overlap-add). The Lorentzian part is added to second order in
+// x = gamma_N_inf d by two recursive passes over the output (the x^3 / 6 remainder is < 1e-6
+// for paths up to ~45 m, 4e-4 at 340 m, and lives only in the bins below ~1 kHz). Cost O(images + segments x
+// FFT + n_samples): 4x4x4 m, beta 0.6, 0.1 s at 1 MHz (2662 images) takes ~0.7 ms lossless and
+// ~3 ms with absorption, images included (tools/bench/acoustics_bench.cpp).
 #pragma once
 
 #include <string>
@@ -41,7 +47,7 @@ struct RenderOptions {
   // Band over which the accuracy bound holds; 0: fs / 8. Must be <= 0.4 fs (kernels grow
   // as passband_hz approaches fs / 2).
   double passband_hz = 0.0;
-  // Absorption segment length in samples; 0: automatic (1024).
+  // Absorption segment length in samples; 0: automatic (max(1024, 4 x the filter half-length)).
   int segment_samples = 0;
 
   bool IsValid(std::string* error) const;
@@ -70,7 +76,8 @@ class FractionalDelayKernel {
   double beta_;
   // Kaiser window w(v) = I0(beta sqrt(v)) / I0(beta), v = 1 - (t / H)^2, and dw/dv, tabulated
   // on a uniform grid of v for cubic Hermite interpolation (relative error < 1e-11).
-  std::vector<double> window_, window_slope_;
+  const double* window_ = nullptr;  // shared process-wide table (render.cpp)
+  const double* window_slope_ = nullptr;
 };
 
 // Adds the rendered response of images into out[0 .. n_samples) (taps falling outside are
