@@ -81,7 +81,7 @@ void BandMatchedFilter::Product(const Complex* record_spectrum, Work* work) cons
   Complex* z = work->product.data();
   const Complex* x = record_spectrum + k_lo_;
   const Complex* w = weights_.data();
-  for (int i = 0; i < nb; ++i) z[i] = x[i] * w[i];
+  for (int i = 0; i < nb; ++i) z[i] = Mul(x[i], w[i]);
 }
 
 void BandMatchedFilter::Correlate(const Complex* record_spectrum, Work* work) const {
@@ -92,10 +92,11 @@ void BandMatchedFilter::Correlate(const Complex* record_spectrum, Work* work) co
   std::memset(static_cast<void*>(in), 0, sizeof(Complex) * m_);
   const int nb = band_bins();
   const Complex* z = work->product.data();
+  int idx = (k_lo_ - k_c_) % m_;
+  if (idx < 0) idx += m_;
   for (int i = 0; i < nb; ++i) {
-    int idx = (k_lo_ + i - k_c_) % m_;
-    if (idx < 0) idx += m_;
     in[idx] += z[i];
+    if (++idx == m_) idx = 0;
   }
   small_->Inverse(in, work->baseband.data());
 }
@@ -112,22 +113,35 @@ constexpr int kReseed = 256;
 }  // namespace
 
 Complex BandMatchedFilter::Analytic(const Work& work, double lag) const {
+  // Four interleaved phasor chains (independent multiply chains run in parallel), re-seeded
+  // from std::polar every kReseed bins against rounding drift.
   const int nb = band_bins();
   const double w = kTwoPi * lag / n_;
   const Complex step = std::polar(1.0, w);
-  Complex acc = 0.0;
+  const Complex step4 = Mul(Mul(step, step), Mul(step, step));
   const Complex* z = work.product.data();
+  double re[4] = {0, 0, 0, 0}, im[4] = {0, 0, 0, 0};
   for (int i0 = 0; i0 < nb; i0 += kReseed) {
-    Complex ph = std::polar(1.0, std::fmod(w * (k_lo_ + i0), kTwoPi));
+    Complex p[4];
+    p[0] = std::polar(1.0, std::fmod(w * (k_lo_ + i0), kTwoPi));
+    for (int j = 1; j < 4; ++j) p[j] = Mul(p[j - 1], step);
     const int i1 = std::min(nb, i0 + kReseed);
-    Complex part = 0.0;
-    for (int i = i0; i < i1; ++i) {
-      part += z[i] * ph;
-      ph *= step;
+    int i = i0;
+    for (; i + 4 <= i1; i += 4) {
+      for (int j = 0; j < 4; ++j) {
+        const Complex v = Mul(z[i + j], p[j]);
+        re[j] += v.real();
+        im[j] += v.imag();
+        p[j] = Mul(p[j], step4);
+      }
     }
-    acc += part;
+    for (int j = 0; i < i1; ++i, ++j) {
+      const Complex v = Mul(z[i], p[j]);
+      re[0] += v.real();
+      im[0] += v.imag();
+    }
   }
-  return acc;
+  return Complex(re[0] + re[1] + re[2] + re[3], im[0] + im[1] + im[2] + im[3]);
 }
 
 void BandMatchedFilter::AnalyticWithDerivatives(const Work& work, double lag, Complex* c, Complex* d1,
@@ -136,23 +150,36 @@ void BandMatchedFilter::AnalyticWithDerivatives(const Work& work, double lag, Co
   const double w = kTwoPi * lag / n_;
   const double dw = kTwoPi / n_;
   const Complex step = std::polar(1.0, w);
-  Complex a0 = 0.0, a1 = 0.0, a2 = 0.0;
+  const Complex step2 = Mul(step, step);
+  Complex a0[2] = {0.0, 0.0}, a1[2] = {0.0, 0.0}, a2[2] = {0.0, 0.0};
   const Complex* z = work.product.data();
   for (int i0 = 0; i0 < nb; i0 += kReseed) {
-    Complex ph = std::polar(1.0, std::fmod(w * (k_lo_ + i0), kTwoPi));
+    Complex p[2];
+    p[0] = std::polar(1.0, std::fmod(w * (k_lo_ + i0), kTwoPi));
+    p[1] = Mul(p[0], step);
     const int i1 = std::min(nb, i0 + kReseed);
-    for (int i = i0; i < i1; ++i) {
+    int i = i0;
+    for (; i + 2 <= i1; i += 2) {
+      for (int j = 0; j < 2; ++j) {
+        const double om = dw * (k_lo_ + i + j);
+        const Complex v = Mul(z[i + j], p[j]);
+        a0[j] += v;
+        a1[j] += v * om;
+        a2[j] += v * (om * om);
+        p[j] = Mul(p[j], step2);
+      }
+    }
+    if (i < i1) {
       const double om = dw * (k_lo_ + i);
-      const Complex v = z[i] * ph;
-      a0 += v;
-      a1 += v * om;
-      a2 += v * (om * om);
-      ph *= step;
+      const Complex v = Mul(z[i], p[0]);
+      a0[0] += v;
+      a1[0] += v * om;
+      a2[0] += v * (om * om);
     }
   }
-  *c = a0;
-  *d1 = Complex(0.0, 1.0) * a1;
-  *d2 = -a2;
+  *c = a0[0] + a0[1];
+  *d1 = Complex(0.0, 1.0) * (a1[0] + a1[1]);
+  *d2 = -(a2[0] + a2[1]);
 }
 
 }  // namespace upsim::positioning

@@ -11,7 +11,8 @@
 //     lag n does not wrap around the N-point circle.
 //   With unit_weights the filter is S[k] = 1 on the band: c_a(t) is then the analytic signal of
 //   the band-passed record at sample time t (the band is still chosen from the reference).
-// All buffers are per call (Work); the objects are immutable after construction.
+// All buffers are per call (Work, from per-thread pools); the objects are immutable after
+// construction.
 #pragma once
 
 #include <complex>
@@ -23,6 +24,16 @@
 #include "engine/core/fft.h"
 
 namespace upsim::positioning {
+
+// Complex products without the C99 inf/NaN recovery of operator* (GCC calls __muldc3 for it
+// unless -fcx-limited-range): the hot loops below multiply finite values only.
+inline Complex Mul(const Complex& a, const Complex& b) {
+  return Complex(a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real());
+}
+// a * conj(b)
+inline Complex MulConj(const Complex& a, const Complex& b) {
+  return Complex(a.real() * b.real() + a.imag() * b.imag(), a.imag() * b.real() - a.real() * b.imag());
+}
 
 // Uninitialised FFTW-aligned storage (no zero fill: the estimators write what they read).
 template <class T>
@@ -54,6 +65,45 @@ class AlignedBuffer {
   std::size_t size_ = 0, capacity_ = 0;
 };
 
+// An AlignedBuffer borrowed from the calling thread's pool and given back on destruction: the
+// per-call scratch of Estimate() without an allocation (or page faults) per call after warm-up,
+// and never shared between threads. Nested borrowing is fine (leases return in any order).
+template <class T>
+class PooledBuffer {
+ public:
+  PooledBuffer() {
+    auto& pool = Pool();
+    if (pool.empty()) {
+      buffer_ = std::make_unique<AlignedBuffer<T>>();
+    } else {
+      buffer_ = std::move(pool.back());
+      pool.pop_back();
+    }
+  }
+  explicit PooledBuffer(std::size_t n) : PooledBuffer() { Resize(n); }
+  ~PooledBuffer() {
+    auto& pool = Pool();
+    if (pool.size() < 64) pool.push_back(std::move(buffer_));
+  }
+  PooledBuffer(const PooledBuffer&) = delete;
+  PooledBuffer& operator=(const PooledBuffer&) = delete;
+  void Resize(std::size_t n) { buffer_->Resize(n); }
+  T* data() { return buffer_->data(); }
+  const T* data() const { return buffer_->data(); }
+  std::size_t size() const { return buffer_->size(); }
+  T& operator[](std::size_t i) { return (*buffer_)[i]; }
+  const T& operator[](std::size_t i) const { return (*buffer_)[i]; }
+  T* begin() { return data(); }
+  T* end() { return data() + size(); }
+
+ private:
+  static std::vector<std::unique_ptr<AlignedBuffer<T>>>& Pool() {
+    thread_local std::vector<std::unique_ptr<AlignedBuffer<T>>> pool;
+    return pool;
+  }
+  std::unique_ptr<AlignedBuffer<T>> buffer_;
+};
+
 class RecordTransform {
  public:
   explicit RecordTransform(int fft_size);
@@ -61,8 +111,8 @@ class RecordTransform {
   int spectrum_size() const { return fft_.spectrum_size(); }
 
   struct Work {
-    AlignedBuffer<double> padded;
-    AlignedBuffer<Complex> spectrum;  // N/2 + 1 bins after Forward()
+    PooledBuffer<double> padded;
+    PooledBuffer<Complex> spectrum;  // N/2 + 1 bins after Forward()
   };
   // samples: n <= N values; zero-padded to N.
   void Forward(const double* samples, int n, Work* work) const;
@@ -79,9 +129,9 @@ class BandMatchedFilter {
                     bool unit_weights = false, int oversampling = 4);
 
   struct Work {
-    AlignedBuffer<Complex> product;   // Z on the band (band_bins values)
-    AlignedBuffer<Complex> baseband;  // M values: decimated analytic correlation / phase factor
-    AlignedBuffer<Complex> scratch;   // M values
+    PooledBuffer<Complex> product;   // Z on the band (band_bins values)
+    PooledBuffer<Complex> baseband;  // M values: decimated analytic correlation / phase factor
+    PooledBuffer<Complex> scratch;   // M values
   };
   // record_spectrum: N/2 + 1 bins of the record (RecordTransform::Work::spectrum).
   void Correlate(const Complex* record_spectrum, Work* work) const;

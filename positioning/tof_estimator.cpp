@@ -56,12 +56,22 @@ bool IsUsableRecord(const Signal& record, int record_samples, double sample_rate
   if (!(record.sample_rate_hz == sample_rate_hz))
     return Fail(why, "record sample rate differs from the estimator's");
   if (!std::isfinite(record.start_s)) return Fail(why, "record start time is not finite");
-  bool any = false;
-  for (double v : record.samples) {
-    if (!std::isfinite(v)) return Fail(why, "record holds NaN or infinite samples");
-    any |= (v != 0.0);
+  // One pass, four independent accumulators (vectorisable): v * 0 is NaN exactly for NaN/inf.
+  const double* x = record.samples.data();
+  const std::size_t n = record.samples.size();
+  double z[4] = {0, 0, 0, 0}, a[4] = {0, 0, 0, 0};
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (int j = 0; j < 4; ++j) {
+      z[j] += x[i + j] * 0.0;
+      a[j] += std::abs(x[i + j]);
+    }
+  for (; i < n; ++i) {
+    z[0] += x[i] * 0.0;
+    a[0] += std::abs(x[i]);
   }
-  if (!any) return Fail(why, "record is all zero");
+  if (!std::isfinite(z[0] + z[1] + z[2] + z[3])) return Fail(why, "record holds NaN or infinite samples");
+  if (!(a[0] + a[1] + a[2] + a[3] > 0.0)) return Fail(why, "record is all zero");
   return true;
 }
 

@@ -5,6 +5,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "positioning/tof_band_correlator.h"
 #include "positioning/tof_internal.h"
 
 namespace upsim::positioning {
@@ -122,7 +123,7 @@ TofEstimate FmcwTofEstimator::Estimate(const Signal& record) const {
   //    odd-reflection padding for the forward-backward filter.
   const int pad = pad_samples_;
   const int total = w + 2 * pad;
-  std::vector<Complex> x(total);
+  PooledBuffer<Complex> x(total);
   const double* y = record.samples.data() + n0;
   for (int i = 0; i < w; ++i) x[pad + i] = y[i] * mixer_[i % p];
   for (int i = 1; i <= pad; ++i) {
@@ -146,8 +147,9 @@ TofEstimate FmcwTofEstimator::Estimate(const Signal& record) const {
   run(false);
   run(true);
   // 4. Zero-padded DFT.
-  std::vector<Complex> buf(dft_size_, 0.0), spec(dft_size_);
+  PooledBuffer<Complex> buf(dft_size_), spec(dft_size_);
   std::copy(x.begin() + pad, x.begin() + pad + w, buf.begin());
+  std::fill(buf.begin() + w, buf.end(), Complex(0.0, 0.0));
   fft_->Forward(buf.data(), spec.data());
   const double b_hz = std::abs(options_.f_stop_hz - options_.f_start_hz);
   const double df = fs / dft_size_;

@@ -37,9 +37,12 @@ LagInterval IntersectWindow(const LagInterval& valid, const TofSearchWindow& win
 double SegmentNorm(const std::vector<double>& x, long start, long length) {
   const long n = static_cast<long>(x.size());
   const long a = std::max(0L, start), b = std::min(n, start + length);
-  double e = 0.0;
-  for (long i = a; i < b; ++i) e += x[i] * x[i];
-  return std::sqrt(e);
+  double e[4] = {0, 0, 0, 0};
+  long i = a;
+  for (; i + 4 <= b; i += 4)
+    for (int j = 0; j < 4; ++j) e[j] += x[i + j] * x[i + j];
+  for (; i < b; ++i) e[0] += x[i] * x[i];
+  return std::sqrt(e[0] + e[1] + e[2] + e[3]);
 }
 
 namespace {
@@ -67,11 +70,11 @@ CorrelationPeak FindCorrelationPeak(const BandMatchedFilter& filter, const BandM
   long ma = static_cast<long>(std::ceil(lags.lo / step - 1e-9));
   long mb = static_cast<long>(std::floor(lags.hi / step + 1e-9));
   double g0, h;
-  std::vector<double> e;
+  PooledBuffer<double> e;
   if (mb - ma + 1 >= 5) {
     g0 = ma * step;
     h = step;
-    e.resize(mb - ma + 1);
+    e.Resize(mb - ma + 1);
     for (long j = ma; j <= mb; ++j) {
       long idx = j % m;
       if (idx < 0) idx += m;
@@ -81,7 +84,7 @@ CorrelationPeak FindCorrelationPeak(const BandMatchedFilter& filter, const BandM
     g0 = lags.lo;
     h = 1.0;
     const long count = static_cast<long>(lags.hi - lags.lo) + 1;
-    e.resize(count);
+    e.Resize(count);
     for (long j = 0; j < count; ++j) e[j] = std::norm(filter.Analytic(work, g0 + j));
   }
   const long count = static_cast<long>(e.size());
@@ -127,7 +130,10 @@ CorrelationPeak FindCorrelationPeak(const BandMatchedFilter& filter, const BandM
   }
   // c. Envelope refinement: parabola on the grid, then Newton on |c_a|^2.
   double t = g0 + (jsel + Parabola(e[jsel - 1], e[jsel], e[jsel + 1])) * h;
-  for (int it = 0; it < 4; ++it) {
+  // (t_env only has to pick the right carrier crest, so 1e-3 sample is plenty; with
+  // use_envelope and refine band_limited it is the result, hence the tighter stop there.)
+  const double tol = (use_envelope && refine == TofRefine::kBandLimited) ? 1e-7 : 1e-3;
+  for (int it = 0; it < 6; ++it) {
     Complex c, d1, d2;
     filter.AnalyticWithDerivatives(work, t, &c, &d1, &d2);
     const double f1 = 2.0 * std::real(std::conj(c) * d1);
@@ -135,7 +141,7 @@ CorrelationPeak FindCorrelationPeak(const BandMatchedFilter& filter, const BandM
     if (!(f2 < 0.0)) break;
     const double dt = std::clamp(-f1 / f2, -h, h);
     t += dt;
-    if (std::abs(dt) < 1e-7) break;
+    if (std::abs(dt) < tol) break;
   }
   out.envelope_lag = t;
   out.status = TofStatus::kOk;

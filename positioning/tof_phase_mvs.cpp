@@ -6,6 +6,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "positioning/tof_band_correlator.h"
 #include "positioning/tof_internal.h"
 
 namespace upsim::positioning {
@@ -101,30 +102,37 @@ TofEstimate PhaseMvsTofEstimator::EstimateFrom(const Signal& record, double coar
     return out;
   }
   const int count = static_cast<int>(l_max - l_min + 1);
-  std::vector<double> sum(count, 0.0), sum2(count, 0.0);
-  std::vector<Complex> prefix;
+  PooledBuffer<double> sum(count), sum2(count);
+  std::fill(sum.begin(), sum.end(), 0.0);
+  std::fill(sum2.begin(), sum2.end(), 0.0);
+  PooledBuffer<Complex> prefix;
   const double* y = record.samples.data();
   for (const Hop& h : hops_) {
     // Running sum of y[n] exp(-j w n) over n in [l_min + a, l_max + a + L).
     const long n0 = l_min + h.offset;
     const long n1 = l_max + h.offset + h.length;
-    prefix.resize(n1 - n0 + 1);
+    prefix.Resize(n1 - n0 + 1);
     prefix[0] = 0.0;
     const Complex step = std::polar(1.0, -h.omega);
     Complex ph = std::polar(1.0, -std::fmod(h.omega * n0, kTwoPi));
     Complex acc = 0.0;
     for (long n = n0; n < n1; ++n) {
       acc += y[n] * ph;
-      ph *= step;
+      ph = Mul(ph, step);
       prefix[n - n0 + 1] = acc;
       if (((n - n0) & 1023) == 1023) ph = std::polar(1.0, -std::fmod(h.omega * (n + 1), kTwoPi));
     }
     // Y_m(l) = exp(j w (l + a)) (P[l - l_min + L] - P[l - l_min]); G = X conj(Y).
+    // conj(Y) = exp(-j w (l + a)) conj(P diff): the rotation advances by exp(-j w) per candidate.
+    Complex rot = h.x * std::polar(1.0, -std::fmod(h.omega * (l_min + h.offset), kTwoPi));
+    const Complex rot_step = std::polar(1.0, -h.omega);
+    const double inv_omega = 1.0 / h.omega;
     for (int i = 0; i < count; ++i) {
-      const Complex s = prefix[i + h.length] - prefix[i];
-      const double rot = std::fmod(h.omega * (l_min + i + h.offset), kTwoPi);
-      const Complex g = h.x * std::conj(s) * std::polar(1.0, -rot);
-      const double d = std::atan2(g.imag(), g.real()) / h.omega;  // residual delay, samples
+      const Complex g = MulConj(rot, prefix[i + h.length] - prefix[i]);
+      rot = Mul(rot, rot_step);
+      if ((i & 255) == 255)  // re-seed against drift
+        rot = h.x * std::polar(1.0, -std::fmod(h.omega * (l_min + i + 1 + h.offset), kTwoPi));
+      const double d = std::atan2(g.imag(), g.real()) * inv_omega;  // residual delay, samples
       sum[i] += d;
       sum2[i] += d * d;
     }
@@ -145,9 +153,13 @@ TofEstimate PhaseMvsTofEstimator::EstimateFrom(const Signal& record, double coar
   // Hop coherence of the winner (recomputed directly: M single-bin DFTs).
   Complex coh = 0.0;
   for (const Hop& h : hops_) {
-    Complex s = 0.0;
-    for (int n = 0; n < h.length; ++n) s += y[l + h.offset + n] * std::polar(1.0, -h.omega * n);
-    const Complex g = h.x * std::conj(s);
+    Complex s = 0.0, ph = 1.0;
+    const Complex step = std::polar(1.0, -h.omega);
+    for (int n = 0; n < h.length; ++n) {
+      s += y[l + h.offset + n] * ph;
+      ph = Mul(ph, step);
+    }
+    const Complex g = MulConj(h.x, s);
     const double d = std::atan2(g.imag(), g.real()) / h.omega;
     coh += std::polar(1.0, h.omega * (d - dtau));
   }

@@ -78,10 +78,10 @@ TofEstimate ThresholdTofEstimator::Estimate(const Signal& record) const {
   if (!IsUsableRecord(record, record_samples_, sample_rate_hz_, nullptr)) return out;
   const double fs = sample_rate_hz_;
   // The detector output d[j] at times t_j = record.start_s + j h / fs.
-  std::vector<double> d;
+  PooledBuffer<double> d;
   double h = 1.0;
   if (options_.detector == ThresholdDetector::kRectified) {
-    d.resize(record_samples_);
+    d.Resize(record_samples_);
     for (int i = 0; i < record_samples_; ++i) d[i] = std::abs(record.samples[i]);
   } else {
     RecordTransform::Work tw;
@@ -90,7 +90,7 @@ TofEstimate ThresholdTofEstimator::Estimate(const Signal& record) const {
     band_->Correlate(tw.spectrum.data(), &bw);
     h = band_->lag_step_samples();
     const int count = std::min(band_->decimated_size(), static_cast<int>(std::floor((record_samples_ - 1) / h)) + 1);
-    d.resize(count);
+    d.Resize(count);
     for (int j = 0; j < count; ++j) d[j] = std::sqrt(band_->DecimatedEnvelopeSquared(bw, j));
   }
   const int count = static_cast<int>(d.size());
