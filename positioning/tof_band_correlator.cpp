@@ -22,19 +22,24 @@ void RecordTransform::Forward(const double* samples, int n, Work* work) const {
 }
 
 BandMatchedFilter::BandMatchedFilter(const std::vector<double>& reference, int fft_size, double band_loss,
-                                     bool unit_weights, int oversampling)
+                                     bool unit_weights, int oversampling,
+                                     const std::vector<double>* band_reference)
     : n_(fft_size) {
   if (static_cast<int>(reference.size()) > fft_size || reference.empty())
     throw UpsimError("BandMatchedFilter: reference empty or longer than the FFT");
+  if (band_reference && (static_cast<int>(band_reference->size()) > fft_size || band_reference->empty()))
+    throw UpsimError("BandMatchedFilter: band reference empty or longer than the FFT");
   RealFft fft(fft_size);
   const std::vector<Complex> s = fft.Forward(reference);
+  const std::vector<Complex> sb = band_reference ? fft.Forward(*band_reference) : std::vector<Complex>();
+  const std::vector<Complex>& band_spectrum = band_reference ? sb : s;
   const int nb = static_cast<int>(s.size());
   for (double v : reference) energy_ += v * v;
   // Weighted energies per bin: |S|^2 and f^2 |S|^2 (one-sided weights cancel in ratios).
   std::vector<double> p(nb), pf(nb);
   double tp = 0.0, tpf = 0.0;
   for (int k = 0; k < nb; ++k) {
-    p[k] = std::norm(s[k]);
+    p[k] = std::norm(band_spectrum[k]);
     pf[k] = p[k] * static_cast<double>(k) * k;
     tp += p[k];
     tpf += pf[k];

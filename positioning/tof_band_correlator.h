@@ -125,8 +125,11 @@ class BandMatchedFilter {
  public:
   // reference: real samples (length <= fft_size); band_loss: see tof_xcorr.h step 2;
   // oversampling: M >= oversampling x band bins (capped at fft_size).
+  // band_reference (optional): choose the band from this signal's spectrum instead of the
+  // reference's (a noisy template segment would otherwise spread the band over all bins).
   BandMatchedFilter(const std::vector<double>& reference, int fft_size, double band_loss,
-                    bool unit_weights = false, int oversampling = 4);
+                    bool unit_weights = false, int oversampling = 4,
+                    const std::vector<double>* band_reference = nullptr);
 
   struct Work {
     PooledBuffer<Complex> product;   // Z on the band (band_bins values)

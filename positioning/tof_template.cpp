@@ -51,6 +51,8 @@ bool TemplateXcorrTofEstimator::IsValidSetup(const Signal& reference, const Temp
                                              int record_samples, double sample_rate_hz, std::string* error) {
   if (!options.IsValid(error)) return false;
   if (!CheckReference(reference, sample_rate_hz, "template_xcorr", error)) return false;
+  if (static_cast<long>(reference.samples.size()) > record_samples)
+    return Fail(error, "template_xcorr: the reference is longer than the record");
   const Signal& t = options.template_record;
   if (static_cast<long>(t.samples.size()) != record_samples || !(std::abs(t.sample_rate_hz - sample_rate_hz) <= 1e-9 * sample_rate_hz))
     return Fail(error, "template_xcorr: the template record's length or rate differs from the records'");
@@ -87,8 +89,9 @@ TemplateXcorrTofEstimator::TemplateXcorrTofEstimator(const Signal& reference, co
   echo_norm_ = SegmentNorm(sb, 0, echo_length_);
   const int n = NextFastFftSize(record_samples + std::max(pulse_length_, echo_length_));
   transform_ = std::make_unique<RecordTransform>(n);
-  pulse_filter_ = std::make_unique<BandMatchedFilter>(sa, n, options.band_loss);
-  echo_filter_ = std::make_unique<BandMatchedFilter>(sb, n, options.band_loss);
+  // The band comes from the emission: the template segments hold noise in every bin.
+  pulse_filter_ = std::make_unique<BandMatchedFilter>(sa, n, options.band_loss, false, 4, &reference.samples);
+  echo_filter_ = std::make_unique<BandMatchedFilter>(sb, n, options.band_loss, false, 4, &reference.samples);
   // The two filters hold all that is needed of the template record: drop the copy.
   options_.template_record.samples.clear();
   options_.template_record.samples.shrink_to_fit();

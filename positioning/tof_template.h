@@ -18,7 +18,9 @@
 // non-homologous pairs (pulse-echo) give the same increments when pulse and echo share a shape;
 // with an electrical pulse and an acoustic echo they do not, so only the homologous pairs are
 // used (a reviewer's choice: the paper's Table 1 states both are equivalent).
-// Both correlations share one FFT of the record; maxima are found on the correlation envelope
+// Both correlations share one FFT of the record; the band of both filters is chosen from the
+// emission's spectrum (reference), since the template segments carry noise in every bin. Maxima
+// are found on the correlation envelope
 // and settled on the carrier crest and refined exactly as in tof_xcorr.h (refine option).
 // Default windows (NaN): pulse = [reference.start_s, reference.end_s] and echo = the same shifted
 // by template_tof_s, each widened by window_guard (Pullano: 10 %) of the reference duration on
@@ -66,6 +68,8 @@ class TemplateXcorrTofEstimator final : public TofEstimator {
                            int record_samples, double sample_rate_hz, std::string* error);
   TofEstimate Estimate(const Signal& record) const override;
   const char* type() const override { return "template_xcorr"; }
+  const BandMatchedFilter& pulse_filter() const { return *pulse_filter_; }
+  const BandMatchedFilter& echo_filter() const { return *echo_filter_; }
 
  private:
   TemplateXcorrOptions options_;

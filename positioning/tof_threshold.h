@@ -61,6 +61,8 @@ class ThresholdTofEstimator final : public TofEstimator {
                            double sample_rate_hz, std::string* error);
   TofEstimate Estimate(const Signal& record) const override;
   const char* type() const override { return "threshold"; }
+  // The envelope detector's band-pass (nullptr for the rectified detector).
+  const BandMatchedFilter* band() const { return band_.get(); }
 
  private:
   ThresholdOptions options_;

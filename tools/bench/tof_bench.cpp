@@ -161,9 +161,10 @@ int main() {
     Report("threshold rectified noise x5", run(spec, ref, recs, n, fs, "threshold").first, 0.0, "none");
     spec.threshold.detector = ThresholdDetector::kEnvelope;
     auto [sec, e] = run(spec, ref, recs, n, fs, "threshold");
-    (void)e;
-    const int nf = NextFastFftSize(n);
-    Report("threshold envelope noise x5", sec, FftSeconds({nf}, {NextFastFftSize(4 * 500)}), "r2c + small c2c (approx.)");
+    const BandMatchedFilter* b = dynamic_cast<const ThresholdTofEstimator*>(e)->band();
+    char t[64];
+    std::snprintf(t, sizeof t, "r2c %d + c2c %d", b->fft_size(), b->decimated_size());
+    Report("threshold envelope noise x5", sec, FftSeconds({b->fft_size()}, {b->decimated_size()}), t);
   }
   {
     // fmcw: three 5 ms periods of the chirp (15 ms) in the 25 ms record.
@@ -195,10 +196,12 @@ int main() {
     t.template_xcorr.template_record = trecs[0];
     t.template_xcorr.template_tof_s = 8e-3;
     auto [sec, est] = run(t, e5, trecs, n, fs, "template_xcorr");
-    (void)est;
-    const int nf = NextFastFftSize(n + 6000);
-    Report("template_xcorr 5 ms pulse + echo", sec, FftSeconds({nf}, {NextFastFftSize(2000), NextFastFftSize(2000)}),
-           "r2c + 2 small c2c (approx.)");
+    const auto* te = dynamic_cast<const TemplateXcorrTofEstimator*>(est);
+    const int nf = te->pulse_filter().fft_size(), m1 = te->pulse_filter().decimated_size(),
+              m2 = te->echo_filter().decimated_size();
+    char tt[80];
+    std::snprintf(tt, sizeof tt, "r2c %d + c2c %d + c2c %d", nf, m1, m2);
+    Report("template_xcorr 5 ms pulse + echo", sec, FftSeconds({nf}, {m1, m2}), tt);
   }
   {
     // phase_mvs on Saad's FHSS at 117.5 kHz: 16 hops of 2.2 ms, 401 candidates, 50 ms record.
