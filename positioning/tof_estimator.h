@@ -45,9 +45,9 @@ enum class TofStatus : int {
 const char* TofStatusName(TofStatus status);
 
 struct TofEstimate {
-  double tof_s = std::numeric_limits<double>::quiet_NaN();  // NaN unless status is kOk
-                                                             // (or kAmbiguous/kOutOfRange, where
-                                                             // the estimator says so)
+  // Seconds; NaN unless status is kOk, or kAmbiguous / kOutOfRange where the estimator's header
+  // says what value it reports then.
+  double tof_s = std::numeric_limits<double>::quiet_NaN();
   // A figure of merit, larger is better; each estimator's header says what it is.
   double quality = 0.0;
   TofStatus status = TofStatus::kInvalidInput;

@@ -22,15 +22,17 @@
 //
 // Which peak (on the ENVELOPE, because on a band-pass correlation the neighbouring carrier
 // cycle stands at about 0.9 of the peak):
-//   a. The highest envelope sample in the search window (min/max TOF, clipped to the lags the
-//      record holds in full: [0, record - reference] samples, or with allow_partial_overlap
-//      [-(reference - 1), record - 1]).
-//   b. earliest_peak = r > 0: searching back from the highest sample, the envelope is split into
-//      lobes, runs of consecutive samples above r times the highest value; the EARLIEST lobe in
-//      the window is taken and its highest sample is the arrival (Saad uses r = 0.7, Khyam 0.7).
-//      A run above r is one lobe however it ripples, so noise ripple on the flank of the main
-//      lobe is never taken for an earlier arrival; two arrivals closer than about 1/B merge
-//      into one lobe.
+//   a. The highest INTERIOR local maximum of the decimated envelope in the search window
+//      (min/max TOF, clipped to the lags the record holds in full: [0, record - reference]
+//      samples, or with allow_partial_overlap [-(reference - 1), record - 1]). A maximum on the
+//      window's edge (e.g. the tail of a blanked crosstalk) is not a peak.
+//   b. earliest_peak = r > 0: the envelope up to that peak is split into lobes, runs of
+//      consecutive samples above r times the peak; the EARLIEST lobe whose highest sample is
+//      interior to the window is taken, and that sample is the arrival (Saad and Khyam use
+//      r = 0.7). A run above r is one lobe however it ripples, so noise ripple on the flank of
+//      the main lobe is never taken for an earlier arrival; two arrivals closer than about 1/B
+//      merge into one lobe; sidelobes of a strong later echo (a chirp's stand at ~0.1 at 3/B)
+//      add to an earlier arrival's lobe.
 //   c. The envelope maximum of that lobe is refined (parabola on |c_a|^2 of the three decimated
 //      samples, then Newton steps on |c_a(t)|^2 by exact evaluation) to t_env.
 //   d. Settling on the carrier: the phase of c_a(t_env) gives the nearest carrier crest,
@@ -45,11 +47,22 @@
 //   the best full-rate integer lag of |c_a|; parabolic: parabola through |c_a| at n-1, n, n+1;
 //   band_limited: the Newton value of c.), i.e. carrier phase is not exploited.
 //
+// Accuracy (tests/positioning/tof_xcorr_test.cpp, 35-45 kHz 5 ms chirp at 1 MHz, one path,
+// white noise, 2000 trials): parabolic RMSE 1.00-1.01 x the carrier CRLB at record SNR 0 and
+// 10 dB; band_limited 1.00. The three-point parabola on a carrier correlation cos(w n) has a
+// deterministic bias of d w^2 (d^2/3 - 1/12) samples for a true offset d in [-1/2, 1/2]
+// (w = 2 pi f_c / fs): at most 0.001 samples (1.0 ns) at 40 kHz / 1 MHz, i.e. 7 % of the
+// 10 dB CRLB, but 0.05 samples (0.4 us) at 32 kHz / 117.5 kHz (Saad's rate): use
+// band_limited (no bias, the ML maximum) when fs is within a few times the carrier.
+// Cost (tools/bench/tof_bench.cpp): a 25 ms record at 1 MHz with a 15 ms reference takes about
+// 1.5 x the FFTW time of its one r2c (25000) and one small c2c (~1100): ~12000 estimates/s.
+//
 // quality: the normalised correlation coefficient at the chosen lag,
 //   Re c_a(t) / (||reference|| * ||record segment under the reference||), in [-1, 1].
 // Status: kNoPeak when quality < min_quality or the envelope is zero in the window; kOutOfRange
-// when the chosen maximum sits on the first or last lag of the search window (the true maximum
-// may lie outside it) or the window holds no lag at all; kInvalidInput for bad records.
+// when the envelope has no interior maximum in the window (the maximum lies outside it; tof_s is
+// then the edge), when the carrier crest lands on the window's first or last lag, or when the
+// window holds no lag at all (tof_s NaN); kInvalidInput for bad records.
 #pragma once
 
 #include <memory>

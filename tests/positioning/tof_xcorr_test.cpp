@@ -197,3 +197,16 @@ TEST_CASE("xcorr gives the same answers from several threads") {
   CHECK(a == serial);
   CHECK(b == serial);
 }
+
+TEST_CASE("xcorr with allow_partial_overlap finds an arrival that runs past the record end") {
+  const Signal ref = Reference();  // 5000 samples
+  const double tof = 6.0003e-3 - ref.start_s;  // reference sample 0 at record sample 6000.3
+  const Signal rec{kFs, 0.0, Arrival(ref, tof, 1.0, 0.0)};
+  XcorrOptions o;
+  const TofEstimate full = XcorrTofEstimator(ref, o, kRecord, kFs).Estimate(rec);
+  CHECK((full.status != TofStatus::kOk || std::abs(full.tof_s - tof) > 1e-6));  // lags <= 3000 only
+  o.allow_partial_overlap = true;
+  const TofEstimate part = XcorrTofEstimator(ref, o, kRecord, kFs).Estimate(rec);
+  REQUIRE(part.status == TofStatus::kOk);
+  CHECK(std::abs(part.tof_s - tof) < 5e-9);
+}
