@@ -303,6 +303,30 @@ MultilaterationSummary Multilaterate(const std::vector<Vec3>& anchors_m,
   out.final_cost = ceres_summary.final_cost;
   out.iterations = ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
   out.status = SolveStatus::kOk;
+  if (ceres_summary.termination_type == ceres::NO_CONVERGENCE && options.loss == RobustLoss::kHuber &&
+      out.position_m.allFinite() && std::isfinite(p[3])) {
+    // Huber with several arrivals beyond its scale converges only linearly in Ceres: polish (see internal).
+    const std::vector<double> wv(n, 1.0);
+    auto eval = [&](const Eigen::Vector4d& q, Eigen::VectorXd* e, Eigen::Matrix<double, Eigen::Dynamic, 4>* j) {
+      for (int i = 0; i < n; ++i) {
+        const Vec3 d = q.head<3>() - anchors_m[i];
+        const double r = std::sqrt(d.squaredNorm() + kTinyDistance2);
+        (*e)[i] = r + q[3] - rho[i];
+        j->row(i) << (d / r).transpose(), 1.0;
+      }
+    };
+    Eigen::Vector4d polished(p[0], p[1], p[2], p[3]);
+    int extra = 0;
+    if (internal::HuberNewtonPolish<4>(eval, wv, options.loss_scale_m, options.max_iterations, &polished, &extra) &&
+        (!options.use_bounds || internal::OutsideDistance(options.bounds, polished.head<3>()) == 0.0)) {
+      for (int k = 0; k < 4; ++k) p[k] = polished[k];
+      out.position_m = polished.head<3>();
+      out.clock_offset_s = t_ref + p[3] / c;
+      out.iterations += extra;
+      out.final_cost = 0.5 * internal::HuberCost<4>(eval, wv, options.loss_scale_m, polished);
+      ceres_summary.termination_type = ceres::CONVERGENCE;
+    }
+  }
   if (ceres_summary.termination_type != ceres::CONVERGENCE || !out.position_m.allFinite() ||
       !std::isfinite(p[3])) {
     out.status = SolveStatus::kNoConvergence;

@@ -16,7 +16,10 @@
 //      +-h and MirrorChoice decides, as in trilateration.h; for 4 anchors in general position a second,
 //      non-mirror root may exist and is chosen inside the bounds when possible, else nearer the anchors;
 //   3. refines (x, b) with Ceres (automatic derivatives) on 1/2 sum_i rho(e_i^2), e_i = |x - a_i| + b -
-//      rho_i in metres (robust loss and its scale in metres as in trilateration.h);
+//      rho_i in metres (robust loss and its scale in metres as in trilateration.h, with the same
+//      leave-one-out starts and Huber polish). With 4 unknowns, an outlier needs redundancy to be seen:
+//      with 6 anchors an outlier on a high-leverage anchor barely shows in the residuals and a robust loss
+//      often cannot beat plain least squares; with 8 it usually can (see the tests);
 //   4. reports covariance, DOPs and a status. The Jacobian row of anchor i is [u_i^T, 1] (u_i the unit
 //      vector from the anchor to x, the clock column in metres). When u_i . n is (nearly) the same for
 //      every anchor - coplanar anchors with the source far away, or anchors on a circle with the source on

@@ -330,6 +330,30 @@ TrilaterationSummary Trilaterate(const std::vector<Vec3>& anchors_m, const std::
   out.final_cost = ceres_summary.final_cost;
   out.iterations = ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
   out.status = SolveStatus::kOk;
+  if (ceres_summary.termination_type == ceres::NO_CONVERGENCE && options.loss == RobustLoss::kHuber &&
+      out.position_m.allFinite()) {
+    // Huber with several ranges beyond its scale converges only linearly in Ceres: polish (see internal).
+    std::vector<double> wv(n);
+    for (int i = 0; i < n; ++i) wv[i] = w_of(i);
+    auto eval = [&](const Vec3& p, Eigen::VectorXd* e, Eigen::Matrix<double, Eigen::Dynamic, 3>* j) {
+      for (int i = 0; i < n; ++i) {
+        const Vec3 d = p - anchors_m[i];
+        const double r = std::sqrt(d.squaredNorm() + kTinyDistance2);
+        (*e)[i] = r - ranges_m[i];
+        j->row(i) = (d / r).transpose();
+      }
+    };
+    Vec3 polished = out.position_m;
+    int extra = 0;
+    if (internal::HuberNewtonPolish<3>(eval, wv, options.loss_scale_m, options.max_iterations, &polished, &extra) &&
+        (!options.use_bounds || internal::OutsideDistance(options.bounds, polished) == 0.0)) {
+      out.position_m = polished;
+      x[0] = polished.x(), x[1] = polished.y(), x[2] = polished.z();
+      out.iterations += extra;
+      out.final_cost = 0.5 * internal::HuberCost<3>(eval, wv, options.loss_scale_m, polished);
+      ceres_summary.termination_type = ceres::CONVERGENCE;
+    }
+  }
   if (ceres_summary.termination_type != ceres::CONVERGENCE || !out.position_m.allFinite()) {
     out.status = SolveStatus::kNoConvergence;
     out.message = std::string("ceres: ") + ceres::TerminationTypeToString(ceres_summary.termination_type) +

@@ -11,9 +11,15 @@
 //      follows from h^2 = mean(r_i^2 - |q - p_i|^2), which has two roots +-h: the two mirror solutions
 //      of Khyam 2017 Sec. 2.1. One is chosen by TrilaterationOptions::mirror (see MirrorChoice) and the
 //      summary says which and why;
+//      With a robust loss and at least one spare anchor, every leave-one-out subset also gives a start
+//      and the one of least robust cost over all ranges wins (an outlier drags the all-ranges start);
 //   3. refines the start with Ceres (Levenberg-Marquardt, automatic derivatives, dense QR by default) on
 //      the cost 1/2 sum_i w_i rho(e_i^2), e_i = |x - a_i| - r_i in metres, rho the robust loss (identity,
-//      Huber or Cauchy with scale loss_scale_m in metres), optionally with the room as bounds;
+//      Huber or Cauchy with scale loss_scale_m in metres), optionally with the room as bounds. Ceres'
+//      step for a residual beyond Huber's scale is the reweighted Gauss-Newton step, which converges only
+//      linearly when several ranges lie beyond the scale; when Huber hits max_iterations, a Newton polish
+//      on the smooth piece of the Huber cost (trilateration_internal.h) finishes the job where it can;
+//      otherwise the status is kNoConvergence (the position is still reported);
 //   4. reports the covariance, PDOP/HDOP/VDOP, the final cost, the iterations and a status.
 // Nothing here throws on data: every failure is a SolveStatus. The function is thread-safe (no state).
 //

@@ -9,6 +9,8 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Core>
+#include <Eigen/Cholesky>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -62,6 +64,78 @@ class WeightedLoss final : public ceres::LossFunction {
   RobustLoss kind_;
   double a2_, a_, w_;
 };
+
+// Newton polish for a Huber cost 1/2 sum_i w_i rho(e_i^2) when Ceres stopped at its iteration limit.
+// Ceres' step for a residual in Huber's linear zone (rho'' < 0) is the reweighted Gauss-Newton step, which
+// over-estimates the curvature of that residual (zero along e): with several residuals beyond the scale the
+// iteration converges only linearly. For a fixed partition into quadratic (|e| <= a) and linear zones the
+// cost is smooth; the step here uses J^T W J of the quadratic zone with the exact gradient (both zones),
+// a backtracking line search on the true cost, and stops when the step is below 1e-12 (1 + |p|).
+// `eval(p, e, J)` fills the residuals e (n) and their Jacobian J (n x N) at p. Returns true on convergence
+// and leaves p at the polished point; false leaves p unchanged.
+// sum_i w_i rho(e_i^2) for Huber of scale a (twice the Ceres cost).
+template <int N, typename Eval>
+double HuberCost(const Eval& eval, const std::vector<double>& weights, double scale_m,
+                 const Eigen::Matrix<double, N, 1>& x) {
+  const int n = static_cast<int>(weights.size());
+  Eigen::VectorXd e(n);
+  Eigen::Matrix<double, Eigen::Dynamic, N> j(n, N);
+  eval(x, &e, &j);
+  double c = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double a = std::abs(e[i]);
+    c += weights[i] * (a <= scale_m ? a * a : 2.0 * scale_m * a - scale_m * scale_m);
+  }
+  return c;
+}
+
+template <int N, typename Eval>
+bool HuberNewtonPolish(const Eval& eval, const std::vector<double>& weights, double scale_m, int max_iterations,
+                       Eigen::Matrix<double, N, 1>* p, int* iterations) {
+  using VecN = Eigen::Matrix<double, N, 1>;
+  using MatN = Eigen::Matrix<double, N, N>;
+  const int n = static_cast<int>(weights.size());
+  Eigen::VectorXd e(n);
+  Eigen::Matrix<double, Eigen::Dynamic, N> jac(n, N);
+  auto cost = [&](const VecN& x) { return HuberCost<N>(eval, weights, scale_m, x); };
+  VecN x = *p;
+  double c0 = cost(x);
+  for (int it = 0; it < max_iterations; ++it) {
+    eval(x, &e, &jac);
+    MatN h = MatN::Zero();
+    VecN g = VecN::Zero();
+    for (int i = 0; i < n; ++i) {
+      const auto ji = jac.row(i).transpose();
+      if (std::abs(e[i]) <= scale_m) {
+        h.noalias() += weights[i] * ji * ji.transpose();
+        g.noalias() += weights[i] * e[i] * ji;
+      } else {
+        g.noalias() += weights[i] * scale_m * (e[i] > 0 ? 1.0 : -1.0) * ji;
+      }
+    }
+    Eigen::LDLT<MatN> ldlt(h);
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || ldlt.vectorD().minCoeff() <= 1e-12 * ldlt.vectorD().maxCoeff())
+      return false;  // fewer residuals in the quadratic zone than unknowns
+    const VecN dx = -ldlt.solve(g);
+    double t = 1.0;
+    VecN trial = x + dx;
+    double c1 = cost(trial);
+    for (int k = 0; k < 30 && !(c1 <= c0); ++k) {
+      t *= 0.5;
+      trial = x + t * dx;
+      c1 = cost(trial);
+    }
+    if (!(c1 <= c0)) return false;
+    x = trial;
+    c0 = c1;
+    if (iterations) ++*iterations;
+    if ((t * dx).norm() <= 1e-12 * (1.0 + x.norm())) {
+      *p = x;
+      return true;
+    }
+  }
+  return false;
+}
 
 // The checks shared by TrilaterationOptions::IsValid and MultilaterationOptions::IsValid.
 bool ValidateCommon(RobustLoss loss, double loss_scale_m, int max_iterations, bool use_bounds, const Box& bounds,

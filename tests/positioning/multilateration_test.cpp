@@ -204,21 +204,26 @@ TEST_CASE("Multilaterate: each degenerate case returns its status", "[multilater
 }
 
 TEST_CASE("Multilaterate: a robust loss resists one late arrival (a multipath echo)", "[multilateration]") {
-  const std::vector<Vec3> six = SixAnchors();
+  // Eight anchors near the room corners: with 4 unknowns, redundancy 4, so that one outlier is identifiable
+  // from any anchor (with six, an outlier on a high-leverage anchor is nearly invisible in the residuals).
+  std::vector<Vec3> eight;
+  for (double ax : {0.1, 5.9})
+    for (double ay : {0.1, 2.9})
+      for (double az : {0.1, 2.9}) eight.push_back(Vec3(ax, ay, az));
   int better = 0;
-  for (std::uint64_t k = 0; k < 20; ++k) {
+  for (std::uint64_t k = 0; k < 40; ++k) {
     RngStream rng = Stream(700 + k);
     const Vec3 x(rng.Uniform(1.0, 5.0), rng.Uniform(0.7, 2.3), rng.Uniform(0.5, 2.0));
-    std::vector<double> t = Arrivals(six, x, 0.003);
+    std::vector<double> t = Arrivals(eight, x, 0.003);
     for (double& ti : t) ti += rng.Normal(0.0, 1e-3 / kC);
-    t[k % 6] += 0.5 / kC;
+    t[k % 8] += 0.5 / kC;
     MultilaterationOptions o = RoomOptions();
-    const MultilaterationSummary plain = Multilaterate(six, t, kC, o);
+    const MultilaterationSummary plain = Multilaterate(eight, t, kC, o);
     o.loss = RobustLoss::kHuber;
     o.loss_scale_m = 0.005;
-    const MultilaterationSummary huber = Multilaterate(six, t, kC, o);
-    if ((huber.position_m - x).norm() < (plain.position_m - x).norm()) ++better;
+    const MultilaterationSummary huber = Multilaterate(eight, t, kC, o);
+    REQUIRE(plain.status == SolveStatus::kOk);
+    if (huber.status == SolveStatus::kOk && (huber.position_m - x).norm() < (plain.position_m - x).norm()) ++better;
   }
-  // With 6 equations for 4 unknowns one outlier is identifiable most of the time, not always.
-  CHECK(better >= 15);
+  CHECK(better >= 36);
 }

@@ -3,6 +3,8 @@
 // Geometries: Khyam 2017 Table 1 (three reference points at z = 0, target 1 m above; room frame shifted
 // by +3 m in x so that the room is [0, 6] x [0, 3] x [0, 3] m) and six non-coplanar anchors in the same
 // room. Ranges carry 1 mm Gaussian noise from a keyed RngStream. Target: >= 20000 solves / s / core.
+#include <time.h>
+
 #include <chrono>
 #include <cstdio>
 #include <vector>
@@ -14,6 +16,13 @@
 namespace {
 
 using upsim::Vec3;
+
+// CPU time of this thread: the machine is shared, so wall-clock rates understate one core's throughput.
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 using namespace upsim::positioning;
 
 struct Case {
@@ -36,13 +45,13 @@ double SolvesPerSecond(const Case& c, const std::vector<std::vector<double>>& ra
   *failures = 0;
   const std::vector<double> no_weights;
   double sink = 0.0;
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = ThreadCpuSeconds();
   for (const auto& r : ranges) {
     const TrilaterationSummary s = Trilaterate(c.anchors, r, no_weights, options);
     if (s.status != SolveStatus::kOk) ++*failures;
     sink += s.position_m.x();
   }
-  const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double dt = ThreadCpuSeconds() - t0;
   if (sink == 12345.678) std::printf(" ");
   return ranges.size() / dt;
 }
@@ -61,7 +70,7 @@ int main() {
                  {Vec3(0.5, 0.5, 2.9), Vec3(5.5, 0.5, 2.9), Vec3(5.5, 2.5, 2.9), Vec3(0.5, 2.5, 2.9),
                   Vec3(3.0, 0.1, 1.5), Vec3(3.0, 2.9, 0.3)},
                  Vec3(2.2, 1.4, 1.1)};
-  std::printf("trilateration bench: %d solves per configuration, sigma = %.1f mm, one thread\n", trials,
+  std::printf("trilateration bench: %d solves per configuration, sigma = %.1f mm, one thread, rates per CPU second\n", trials,
               sigma_m * 1e3);
   std::printf("%-30s %-22s %-8s %-10s %12s %9s\n", "geometry", "linear solver", "loss", "covariance",
               "solves/s", "failures");
@@ -109,13 +118,13 @@ int main() {
       o.compute_covariance = cov;
       int failures = 0;
       double sink = 0.0;
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = ThreadCpuSeconds();
       for (const auto& ts : times) {
         const MultilaterationSummary s = Multilaterate(six.anchors, ts, c_m_s, o);
         if (s.status != SolveStatus::kOk) ++failures;
         sink += s.position_m.x();
       }
-      const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double dt = ThreadCpuSeconds() - t0;
       std::printf("%-30s %-22s %-8s %-10s %12.0f %9d%s\n", "6 anchors TDOA (multilat.)", "DENSE_QR", "none",
                   cov ? "jacobian" : "off", trials / dt, failures, sink == 1.5 ? " " : "");
     }
