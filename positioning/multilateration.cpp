@@ -46,8 +46,8 @@ MultilaterationSummary Refused(SolveStatus status, std::string message) {
 }
 
 struct Candidate {
-  Vec3 x;     // world frame, m
-  double b;   // c * (emission time - reference time), m
+  Vec3 x;    // world frame, m
+  double b;  // c * (emission time - reference time), m
 };
 
 struct TdoaStart {
@@ -62,7 +62,8 @@ struct TdoaStart {
 // Closed-form start from the anchors in the local (u1, u2, n) frame and rho_i = c (t_i - t_ref), skipping
 // anchor `skip` (-1 = none); see the header comment for the algebra.
 TdoaStart ClosedFormTdoa(const std::vector<Vec3>& local_all, const std::vector<double>& rho_all,
-                         const internal::AnchorGeometry& geo, const MultilaterationOptions& options, int skip) {
+                         const internal::AnchorGeometry& geo, const MultilaterationOptions& options,
+                         int skip) {
   TdoaStart out;
   const bool coplanar = geo.layout == internal::AnchorLayout::kCoplanar;
   std::vector<Vec3> local;
@@ -102,13 +103,14 @@ TdoaStart ClosedFormTdoa(const std::vector<Vec3>& local_all, const std::vector<d
     out.singular = rank < 3;
     const Vec3 q(y0[0], y0[1], 0.0);
     const double b = y0[2];
-    const double h2 = b * b - 2.0 * mean_rho * b - q.squaredNorm() + 2.0 * mean_a.dot(q) - mean_a2 + mean_rho2;
+    const double h2 =
+        b * b - 2.0 * mean_rho * b - q.squaredNorm() + 2.0 * mean_a.dot(q) - mean_a2 + mean_rho2;
     const double scale_m = geo.singular_values[0] / std::sqrt(static_cast<double>(local_all.size()));
     const double h = h2 > 0 ? std::sqrt(h2) : 1e-6 * scale_m;
     const Vec3 above(q.x(), q.y(), h), below(q.x(), q.y(), -h);
     const internal::MirrorDecision d =
-        internal::ChooseMirror(geo.centroid + geo.basis * above, geo.centroid + geo.basis * below, options.mirror,
-                               options.bounds, options.bounds_tolerance_m);
+        internal::ChooseMirror(geo.centroid + geo.basis * above, geo.centroid + geo.basis * below,
+                               options.mirror, options.bounds, options.bounds_tolerance_m);
     out.start = {d.positive ? above : below, b};
     out.other_local = d.positive ? below : above;
     out.ambiguous = true;
@@ -130,7 +132,8 @@ TdoaStart ClosedFormTdoa(const std::vector<Vec3>& local_all, const std::vector<d
   const double b0 = y0[3], vb = v[3];
   const double qa = vx.squaredNorm() - vb * vb;
   const double qb = 2.0 * (x0.dot(vx) - mean_a.dot(vx) - b0 * vb + mean_rho * vb);
-  const double qc = x0.squaredNorm() - 2.0 * mean_a.dot(x0) - b0 * b0 + 2.0 * mean_rho * b0 + mean_a2 - mean_rho2;
+  const double qc =
+      x0.squaredNorm() - 2.0 * mean_a.dot(x0) - b0 * b0 + 2.0 * mean_rho * b0 + mean_a2 - mean_rho2;
   std::vector<double> roots;
   if (std::abs(qa) > 1e-12 * (std::abs(qb) + std::abs(qc) + 1.0)) {
     const double disc = qb * qb - 4.0 * qa * qc;
@@ -167,7 +170,8 @@ TdoaStart ClosedFormTdoa(const std::vector<Vec3>& local_all, const std::vector<d
     out.note = "two closed-form roots; kept the only one with the emission before every arrival";
   } else {
     out.ambiguous = true;
-    const Vec3 w0 = geo.centroid + geo.basis * candidates[0].x, w1 = geo.centroid + geo.basis * candidates[1].x;
+    const Vec3 w0 = geo.centroid + geo.basis * candidates[0].x,
+               w1 = geo.centroid + geo.basis * candidates[1].x;
     const bool have_box = internal::HasVolume(options.bounds);
     const bool in0 = have_box && internal::OutsideDistance(options.bounds, w0) <= options.bounds_tolerance_m;
     const bool in1 = have_box && internal::OutsideDistance(options.bounds, w1) <= options.bounds_tolerance_m;
@@ -212,8 +216,9 @@ MultilaterationSummary Multilaterate(const std::vector<Vec3>& anchors_m,
     return Refused(SolveStatus::kInvalidInput, "speed_of_sound_m_s must be finite and > 0");
   const int n = static_cast<int>(anchors_m.size());
   if (arrival_times_s.size() != anchors_m.size())
-    return Refused(SolveStatus::kInvalidInput, "arrival_times_s has " + std::to_string(arrival_times_s.size()) +
-                                                   " values for " + std::to_string(n) + " anchors");
+    return Refused(SolveStatus::kInvalidInput, "arrival_times_s has " +
+                                                   std::to_string(arrival_times_s.size()) + " values for " +
+                                                   std::to_string(n) + " anchors");
   for (int i = 0; i < n; ++i) {
     if (!anchors_m[i].allFinite())
       return Refused(SolveStatus::kInvalidInput, "anchor " + std::to_string(i) + " is not finite");
@@ -307,7 +312,8 @@ MultilaterationSummary Multilaterate(const std::vector<Vec3>& anchors_m,
       out.position_m.allFinite() && std::isfinite(p[3])) {
     // Huber with several arrivals beyond its scale converges only linearly in Ceres: polish (see internal).
     const std::vector<double> wv(n, 1.0);
-    auto eval = [&](const Eigen::Vector4d& q, Eigen::VectorXd* e, Eigen::Matrix<double, Eigen::Dynamic, 4>* j) {
+    auto eval = [&](const Eigen::Vector4d& q, Eigen::VectorXd* e,
+                    Eigen::Matrix<double, Eigen::Dynamic, 4>* j) {
       for (int i = 0; i < n; ++i) {
         const Vec3 d = q.head<3>() - anchors_m[i];
         const double r = std::sqrt(d.squaredNorm() + kTinyDistance2);
@@ -317,7 +323,8 @@ MultilaterationSummary Multilaterate(const std::vector<Vec3>& anchors_m,
     };
     Eigen::Vector4d polished(p[0], p[1], p[2], p[3]);
     int extra = 0;
-    if (internal::HuberNewtonPolish<4>(eval, wv, options.loss_scale_m, options.max_iterations, &polished, &extra) &&
+    if (internal::HuberNewtonPolish<4>(eval, wv, options.loss_scale_m, options.max_iterations, &polished,
+                                       &extra) &&
         (!options.use_bounds || internal::OutsideDistance(options.bounds, polished.head<3>()) == 0.0)) {
       for (int k = 0; k < 4; ++k) p[k] = polished[k];
       out.position_m = polished.head<3>();

@@ -66,7 +66,8 @@ const char* MirrorChoiceName(MirrorChoice choice) {
 }
 
 bool ParseMirrorChoice(std::string_view name, MirrorChoice* choice) {
-  for (MirrorChoice c : {MirrorChoice::kInsideBounds, MirrorChoice::kPositiveSide, MirrorChoice::kNegativeSide}) {
+  for (MirrorChoice c :
+       {MirrorChoice::kInsideBounds, MirrorChoice::kPositiveSide, MirrorChoice::kNegativeSide}) {
     if (name == MirrorChoiceName(c)) {
       *choice = c;
       return true;
@@ -83,7 +84,8 @@ bool ValidEnums(RobustLoss loss, MirrorChoice mirror, TrilaterationLinearSolver 
   if (mirror != MirrorChoice::kInsideBounds && mirror != MirrorChoice::kPositiveSide &&
       mirror != MirrorChoice::kNegativeSide)
     return Fail(error, "mirror: unknown mirror choice");
-  if (solver != TrilaterationLinearSolver::kDenseQr && solver != TrilaterationLinearSolver::kDenseNormalCholesky)
+  if (solver != TrilaterationLinearSolver::kDenseQr &&
+      solver != TrilaterationLinearSolver::kDenseNormalCholesky)
     return Fail(error, "linear_solver: unknown linear solver");
   return true;
 }
@@ -92,9 +94,9 @@ bool ValidEnums(RobustLoss loss, MirrorChoice mirror, TrilaterationLinearSolver 
 
 namespace internal {
 // Shared by both option structs (same field names and meanings).
-bool ValidateCommon(RobustLoss loss, double loss_scale_m, int max_iterations, bool use_bounds, const Box& bounds,
-                    MirrorChoice mirror, double bounds_tolerance_m, TrilaterationLinearSolver solver,
-                    double coplanar_tolerance, std::string* error) {
+bool ValidateCommon(RobustLoss loss, double loss_scale_m, int max_iterations, bool use_bounds,
+                    const Box& bounds, MirrorChoice mirror, double bounds_tolerance_m,
+                    TrilaterationLinearSolver solver, double coplanar_tolerance, std::string* error) {
   if (!ValidEnums(loss, mirror, solver, error)) return false;
   if (!(std::isfinite(loss_scale_m) && loss_scale_m > 0))
     return Fail(error, "loss_scale_m must be finite and > 0, got " + std::to_string(loss_scale_m));
@@ -199,7 +201,8 @@ ClosedForm ClosedFormStart(const std::vector<Vec3>& anchors_m, const std::vector
   const double h = h2 > 0 ? std::sqrt(h2) : 1e-6 * scale_m;
   const Vec3 above = geo.centroid + geo.basis * Vec3(q.x(), q.y(), h);
   const Vec3 below = geo.centroid + geo.basis * Vec3(q.x(), q.y(), -h);
-  cf.mirror = internal::ChooseMirror(above, below, options.mirror, options.bounds, options.bounds_tolerance_m);
+  cf.mirror =
+      internal::ChooseMirror(above, below, options.mirror, options.bounds, options.bounds_tolerance_m);
   cf.start = cf.mirror.positive ? above : below;
   cf.ok = cf.start.allFinite();
   return cf;
@@ -212,7 +215,8 @@ double RobustCost(const std::vector<Vec3>& anchors_m, const std::vector<double>&
   for (std::size_t i = 0; i < anchors_m.size(); ++i) {
     const double e = (x - anchors_m[i]).norm() - ranges_m[i];
     double rho[3];
-    internal::WeightedLoss(options.loss, options.loss_scale_m, weights.empty() ? 1.0 : weights[i]).Evaluate(e * e, rho);
+    internal::WeightedLoss(options.loss, options.loss_scale_m, weights.empty() ? 1.0 : weights[i])
+        .Evaluate(e * e, rho);
     cost += rho[0];
   }
   return cost;
@@ -242,8 +246,9 @@ TrilaterationSummary Trilaterate(const std::vector<Vec3>& anchors_m, const std::
     if (!anchors_m[i].allFinite())
       return Refused(SolveStatus::kInvalidInput, "anchor " + std::to_string(i) + " is not finite");
     if (!std::isfinite(ranges_m[i]) || ranges_m[i] < 0)
-      return Refused(SolveStatus::kInvalidInput,
-                     "range " + std::to_string(i) + " is not a finite value >= 0: " + std::to_string(ranges_m[i]));
+      return Refused(
+          SolveStatus::kInvalidInput,
+          "range " + std::to_string(i) + " is not a finite value >= 0: " + std::to_string(ranges_m[i]));
     if (!weights.empty() && !(std::isfinite(weights[i]) && weights[i] > 0))
       return Refused(SolveStatus::kInvalidInput, "weight " + std::to_string(i) + " is not finite and > 0");
   }
@@ -310,7 +315,8 @@ TrilaterationSummary Trilaterate(const std::vector<Vec3>& anchors_m, const std::
   losses.reserve(n);
   for (int i = 0; i < n; ++i) {
     const double w = w_of(i);
-    functors[i] = {anchors_m[i].x(), anchors_m[i].y(), anchors_m[i].z(), ranges_m[i], robust ? 1.0 : std::sqrt(w)};
+    functors[i] = {anchors_m[i].x(), anchors_m[i].y(), anchors_m[i].z(), ranges_m[i],
+                   robust ? 1.0 : std::sqrt(w)};
     costs.emplace_back(&functors[i], ceres::DO_NOT_TAKE_OWNERSHIP);
     losses.emplace_back(options.loss, options.loss_scale_m, w);
     problem.AddResidualBlock(&costs[i], robust ? &losses[i] : nullptr, x);
@@ -345,7 +351,8 @@ TrilaterationSummary Trilaterate(const std::vector<Vec3>& anchors_m, const std::
     };
     Vec3 polished = out.position_m;
     int extra = 0;
-    if (internal::HuberNewtonPolish<3>(eval, wv, options.loss_scale_m, options.max_iterations, &polished, &extra) &&
+    if (internal::HuberNewtonPolish<3>(eval, wv, options.loss_scale_m, options.max_iterations, &polished,
+                                       &extra) &&
         (!options.use_bounds || internal::OutsideDistance(options.bounds, polished) == 0.0)) {
       out.position_m = polished;
       x[0] = polished.x(), x[1] = polished.y(), x[2] = polished.z();
@@ -401,7 +408,8 @@ TrilaterationSummary Trilaterate(const std::vector<Vec3>& anchors_m, const std::
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(info);
       const Vec3 ev = eig.eigenvalues();
       if (ev[0] > 1e-10 * ev[2]) {
-        out.covariance_m2 = s2 * eig.eigenvectors() * ev.cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
+        out.covariance_m2 =
+            s2 * eig.eigenvectors() * ev.cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
       } else {
         out.status = SolveStatus::kSingular;
         out.message = "the reweighted information matrix is singular";

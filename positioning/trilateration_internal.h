@@ -8,8 +8,8 @@
 
 #include <ceres/ceres.h>
 
-#include <Eigen/Core>
 #include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -90,8 +90,8 @@ double HuberCost(const Eval& eval, const std::vector<double>& weights, double sc
 }
 
 template <int N, typename Eval>
-bool HuberNewtonPolish(const Eval& eval, const std::vector<double>& weights, double scale_m, int max_iterations,
-                       Eigen::Matrix<double, N, 1>* p, int* iterations) {
+bool HuberNewtonPolish(const Eval& eval, const std::vector<double>& weights, double scale_m,
+                       int max_iterations, Eigen::Matrix<double, N, 1>* p, int* iterations) {
   using VecN = Eigen::Matrix<double, N, 1>;
   using MatN = Eigen::Matrix<double, N, N>;
   const int n = static_cast<int>(weights.size());
@@ -114,7 +114,8 @@ bool HuberNewtonPolish(const Eval& eval, const std::vector<double>& weights, dou
       }
     }
     Eigen::LDLT<MatN> ldlt(h);
-    if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || ldlt.vectorD().minCoeff() <= 1e-12 * ldlt.vectorD().maxCoeff())
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive() ||
+        ldlt.vectorD().minCoeff() <= 1e-12 * ldlt.vectorD().maxCoeff())
       return false;  // fewer residuals in the quadratic zone than unknowns
     const VecN dx = -ldlt.solve(g);
     double t = 1.0;
@@ -138,9 +139,9 @@ bool HuberNewtonPolish(const Eval& eval, const std::vector<double>& weights, dou
 }
 
 // The checks shared by TrilaterationOptions::IsValid and MultilaterationOptions::IsValid.
-bool ValidateCommon(RobustLoss loss, double loss_scale_m, int max_iterations, bool use_bounds, const Box& bounds,
-                    MirrorChoice mirror, double bounds_tolerance_m, TrilaterationLinearSolver solver,
-                    double coplanar_tolerance, std::string* error);
+bool ValidateCommon(RobustLoss loss, double loss_scale_m, int max_iterations, bool use_bounds,
+                    const Box& bounds, MirrorChoice mirror, double bounds_tolerance_m,
+                    TrilaterationLinearSolver solver, double coplanar_tolerance, std::string* error);
 
 // Fills Ceres solver options for a tiny dense problem: no logging, one thread, LM.
 void LeanSolverOptions(int max_iterations, TrilaterationLinearSolver solver, ceres::Solver::Options* o);

@@ -63,9 +63,9 @@ TEST_CASE("ComputeDop: singular and unusable inputs are reported, not thrown", "
   CHECK_FALSE(in_plane.valid);
   CHECK(std::isinf(in_plane.pdop));
   CHECK_FALSE(ComputeDop({Vec3(0, 0, 0), Vec3(1, 0, 0)}, Vec3(0, 0, 1), {}).valid);  // two anchors
-  CHECK_FALSE(ComputeDop(a, Vec3(0, 0, 0), {}).valid);                              // at an anchor
-  CHECK_FALSE(ComputeDop(a, Vec3(0.3, 0.4, 1.0), {1, 1}).valid);                    // weights size
-  CHECK_FALSE(ComputeDop(a, Vec3(0.3, 0.4, 1.0), {1, 1, -1, 1}).valid);             // negative weight
+  CHECK_FALSE(ComputeDop(a, Vec3(0, 0, 0), {}).valid);                               // at an anchor
+  CHECK_FALSE(ComputeDop(a, Vec3(0.3, 0.4, 1.0), {1, 1}).valid);                     // weights size
+  CHECK_FALSE(ComputeDop(a, Vec3(0.3, 0.4, 1.0), {1, 1, -1, 1}).valid);              // negative weight
   CHECK_FALSE(ComputeDop(a, Vec3(0.3, std::numeric_limits<double>::quiet_NaN(), 1.0), {}).valid);
   CHECK(ComputeDop(a, Vec3(0.3, 0.4, 1.0), {}).valid);
   Eigen::Matrix3d bad = Eigen::Matrix3d::Identity();

@@ -107,10 +107,12 @@ TEST_CASE("Multilaterate: reported covariance matches 3000 noisy solves", "[mult
   // Analytic: sigma_r^2 (J^T J)^-1 with J rows [u_i^T, 1], u_i the unit vectors, clock column in metres.
   Eigen::MatrixXd j(6, 4);
   for (int i = 0; i < 6; ++i) j.row(i) << (x - six[i]).normalized().transpose(), 1.0;
-  const Eigen::Matrix4d analytic_m = (kC * sigma_s) * (kC * sigma_s) * Eigen::Matrix4d(j.transpose() * j).inverse();
+  const Eigen::Matrix4d analytic_m =
+      (kC * sigma_s) * (kC * sigma_s) * Eigen::Matrix4d(j.transpose() * j).inverse();
   REQUIRE((ref.covariance_m2 - analytic_m.topLeftCorner<3, 3>()).norm() < 1e-9 * analytic_m.norm());
   REQUIRE(ref.clock_offset_sigma_s == Approx(std::sqrt(analytic_m(3, 3)) / kC).epsilon(1e-9));
-  REQUIRE(ref.pdop == Approx(std::sqrt(analytic_m.topLeftCorner<3, 3>().trace()) / (kC * sigma_s)).epsilon(1e-9));
+  REQUIRE(ref.pdop ==
+          Approx(std::sqrt(analytic_m.topLeftCorner<3, 3>().trace()) / (kC * sigma_s)).epsilon(1e-9));
 
   const int trials = 3000;
   std::vector<Eigen::Vector4d> errs(trials);
@@ -141,7 +143,8 @@ TEST_CASE("Multilaterate: height and clock offset confounded -> kSingular", "[mu
     const double phi = 2.0 * M_PI * k / 5.0;
     circle.push_back(Vec3(3.0 + 1.2 * std::cos(phi), 1.5 + 1.2 * std::sin(phi), 3.0));
   }
-  const MultilaterationSummary s = Multilaterate(circle, Arrivals(circle, Vec3(3.0, 1.5, 1.0), 0.004), kC, RoomOptions());
+  const MultilaterationSummary s =
+      Multilaterate(circle, Arrivals(circle, Vec3(3.0, 1.5, 1.0), 0.004), kC, RoomOptions());
   REQUIRE(s.status == SolveStatus::kSingular);
   REQUIRE(s.rcond < 1e-6);
   REQUIRE_FALSE(s.message.empty());
@@ -223,7 +226,8 @@ TEST_CASE("Multilaterate: a robust loss resists one late arrival (a multipath ec
     o.loss_scale_m = 0.005;
     const MultilaterationSummary huber = Multilaterate(eight, t, kC, o);
     REQUIRE(plain.status == SolveStatus::kOk);
-    if (huber.status == SolveStatus::kOk && (huber.position_m - x).norm() < (plain.position_m - x).norm()) ++better;
+    if (huber.status == SolveStatus::kOk && (huber.position_m - x).norm() < (plain.position_m - x).norm())
+      ++better;
   }
   CHECK(better >= 36);
 }

@@ -41,8 +41,8 @@ std::vector<double> ExactRanges(const std::vector<Vec3>& anchors, const Vec3& x)
 }
 
 // sigma^2 (H^T W H)^-1 with H the unit vectors from the anchors to x, computed independently of dop.cpp.
-Eigen::Matrix3d AnalyticCovariance(const std::vector<Vec3>& anchors, const Vec3& x, const std::vector<double>& w,
-                                   double sigma_m) {
+Eigen::Matrix3d AnalyticCovariance(const std::vector<Vec3>& anchors, const Vec3& x,
+                                   const std::vector<double>& w, double sigma_m) {
   Eigen::MatrixXd h(anchors.size(), 3);
   Eigen::VectorXd wd(anchors.size());
   for (std::size_t i = 0; i < anchors.size(); ++i) {
@@ -54,7 +54,8 @@ Eigen::Matrix3d AnalyticCovariance(const std::vector<Vec3>& anchors, const Vec3&
 }
 
 RngStream Stream(std::uint64_t trial, std::uint64_t sub = 0) {
-  return RngStream(RngKey{.seed = 2026, .point = 5, .trial = trial, .purpose = upsim::RngPurpose::kTest, .sub = sub});
+  return RngStream(
+      RngKey{.seed = 2026, .point = 5, .trial = trial, .purpose = upsim::RngPurpose::kTest, .sub = sub});
 }
 
 TrilaterationOptions RoomOptions() {
@@ -81,7 +82,8 @@ TEST_CASE("Trilaterate: exact ranges give the true position to 1e-9 m", "[trilat
     }
   }
   SECTION("Khyam's three coplanar reference points") {
-    const TrilaterationSummary s = Trilaterate(KhyamAnchors(), ExactRanges(KhyamAnchors(), kKhyamTarget), {}, RoomOptions());
+    const TrilaterationSummary s =
+        Trilaterate(KhyamAnchors(), ExactRanges(KhyamAnchors(), kKhyamTarget), {}, RoomOptions());
     REQUIRE(s.status == SolveStatus::kOk);
     REQUIRE((s.position_m - kKhyamTarget).norm() < 1e-9);
     REQUIRE(s.mirror_ambiguous);
@@ -98,7 +100,8 @@ TEST_CASE("Trilaterate: exact ranges give the true position to 1e-9 m", "[trilat
   }
 }
 
-TEST_CASE("Trilaterate: sample covariance of 5000 noisy solves matches sigma^2 (H^T W H)^-1", "[trilateration]") {
+TEST_CASE("Trilaterate: sample covariance of 5000 noisy solves matches sigma^2 (H^T W H)^-1",
+          "[trilateration]") {
   const int trials = 5000;
   struct Setup {
     const char* name;
@@ -108,7 +111,9 @@ TEST_CASE("Trilaterate: sample covariance of 5000 noisy solves matches sigma^2 (
   };
   const std::vector<Setup> setups = {
       {"six anchors, equal sigma", SixAnchors(), Vec3(2.2, 1.4, 1.1), std::vector<double>(6, 2e-3)},
-      {"six anchors, unequal sigma, weights 1/sigma^2", SixAnchors(), Vec3(4.1, 0.9, 1.7),
+      {"six anchors, unequal sigma, weights 1/sigma^2",
+       SixAnchors(),
+       Vec3(4.1, 0.9, 1.7),
        {1e-3, 2e-3, 4e-3, 1e-3, 3e-3, 2e-3}},
       {"Khyam's three coplanar anchors", KhyamAnchors(), kKhyamTarget, std::vector<double>(3, 1e-3)},
   };
@@ -205,7 +210,8 @@ TEST_CASE("Trilaterate: reported covariance equals the analytic one", "[trilater
   }
 }
 
-TEST_CASE("Trilaterate: a +0.5 m outlier moves Huber and Cauchy less than plain least squares", "[trilateration]") {
+TEST_CASE("Trilaterate: a +0.5 m outlier moves Huber and Cauchy less than plain least squares",
+          "[trilateration]") {
   const std::vector<Vec3> six = SixAnchors();
   for (std::uint64_t t = 0; t < 40; ++t) {
     RngStream rng = Stream(5000 + t);
@@ -227,7 +233,8 @@ TEST_CASE("Trilaterate: a +0.5 m outlier moves Huber and Cauchy less than plain 
     const double e_plain = (plain.position_m - x).norm();
     const double e_huber = (huber.position_m - x).norm();
     const double e_cauchy = (cauchy.position_m - x).norm();
-    INFO("trial " << t << ": plain " << e_plain << " m, huber " << e_huber << " m, cauchy " << e_cauchy << " m");
+    INFO("trial " << t << ": plain " << e_plain << " m, huber " << e_huber << " m, cauchy " << e_cauchy
+                  << " m");
     CHECK(e_huber < e_plain);
     CHECK(e_cauchy < e_plain);
   }
@@ -271,7 +278,8 @@ TEST_CASE("Trilaterate: mirror choice for coplanar anchors", "[trilateration][mi
     REQUIRE(s.mirror_note.find("negative-side") != std::string::npos);
   }
   SECTION("anchors on the wall x = 0: the normal is +x, the room is on the positive side") {
-    const std::vector<Vec3> wall = {Vec3(0.0, 0.5, 1.0), Vec3(0.0, 2.5, 1.2), Vec3(0.0, 1.4, 2.6), Vec3(0.0, 1.0, 2.0)};
+    const std::vector<Vec3> wall = {Vec3(0.0, 0.5, 1.0), Vec3(0.0, 2.5, 1.2), Vec3(0.0, 1.4, 2.6),
+                                    Vec3(0.0, 1.0, 2.0)};
     const Vec3 x(1.3, 1.1, 1.4);
     TrilaterationOptions o;
     o.mirror = MirrorChoice::kPositiveSide;
@@ -428,7 +436,8 @@ TEST_CASE("Names of losses, statuses and mirror choices", "[trilateration][names
   RobustLoss untouched = RobustLoss::kCauchy;
   CHECK_FALSE(ParseRobustLoss("Huber", &untouched));
   CHECK(untouched == RobustLoss::kCauchy);
-  for (MirrorChoice c : {MirrorChoice::kInsideBounds, MirrorChoice::kPositiveSide, MirrorChoice::kNegativeSide}) {
+  for (MirrorChoice c :
+       {MirrorChoice::kInsideBounds, MirrorChoice::kPositiveSide, MirrorChoice::kNegativeSide}) {
     MirrorChoice parsed = MirrorChoice::kInsideBounds;
     REQUIRE(ParseMirrorChoice(MirrorChoiceName(c), &parsed));
     REQUIRE(parsed == c);

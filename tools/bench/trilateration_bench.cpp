@@ -70,13 +70,15 @@ int main() {
                  {Vec3(0.5, 0.5, 2.9), Vec3(5.5, 0.5, 2.9), Vec3(5.5, 2.5, 2.9), Vec3(0.5, 2.5, 2.9),
                   Vec3(3.0, 0.1, 1.5), Vec3(3.0, 2.9, 0.3)},
                  Vec3(2.2, 1.4, 1.1)};
-  std::printf("trilateration bench: %d solves per configuration, sigma = %.1f mm, one thread, rates per CPU second\n", trials,
-              sigma_m * 1e3);
+  std::printf(
+      "trilateration bench: %d solves per configuration, sigma = %.1f mm, one thread, rates per CPU second\n",
+      trials, sigma_m * 1e3);
   std::printf("%-30s %-22s %-8s %-10s %12s %9s\n", "geometry", "linear solver", "loss", "covariance",
               "solves/s", "failures");
   for (const Case* c : {&khyam, &six}) {
     const auto ranges = NoisyRanges(*c, trials, sigma_m);
-    for (TrilaterationLinearSolver ls : {TrilaterationLinearSolver::kDenseQr, TrilaterationLinearSolver::kDenseNormalCholesky}) {
+    for (TrilaterationLinearSolver ls :
+         {TrilaterationLinearSolver::kDenseQr, TrilaterationLinearSolver::kDenseNormalCholesky}) {
       for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber}) {
         for (bool cov : {false, true}) {
           TrilaterationOptions o;
