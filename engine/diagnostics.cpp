@@ -1,5 +1,6 @@
 #include "engine/diagnostics.h"
 
+#include <algorithm>
 #include <utility>
 
 namespace upsim::engine {
@@ -36,6 +37,11 @@ void Diagnostics::Merge(const Diagnostics& other) {
     }
     if (!seen) errors_.push_back(d);
   }
+}
+
+void Diagnostics::SortByLine() {
+  std::stable_sort(errors_.begin(), errors_.end(),
+                   [](const Diagnostic& a, const Diagnostic& b) { return a.line < b.line; });
 }
 
 std::string Diagnostics::Format() const {

@@ -40,6 +40,10 @@ class Diagnostics {
   // duplicates of errors already held.
   void Merge(const Diagnostics& other);
 
+  // Orders the errors by line (stable: errors of one line keep their order; line 0 first), the
+  // order `upsim validate` prints them in.
+  void SortByLine();
+
   bool ok() const { return errors_.empty(); }
   const std::vector<Diagnostic>& errors() const { return errors_; }
   // One formatted error per line, in the order they were reported, each ending in '\n'.

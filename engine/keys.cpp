@@ -77,7 +77,7 @@ std::vector<KeySpec> BuildTable() {
           .Meaning("Sample rate of every emission and record. At least twice the highest frequency any model "
                    "of the scene needs (see the rules)."));
   add(Row("duration_s", KeyType::kNumber).Unit("s").Range(Positive())
-          .DefaultText("latest emission end + longest direct path / c + 1 ms (see the rules)")
+          .DefaultText("latest emission end + room diagonal / c + 1 ms (see the rules)")
           .Meaning("Length of each receiver record, from t = 0 (the emission instant of the scene). Also the "
                    "arrival-time truncation of the image-source model."));
 
@@ -594,6 +594,7 @@ std::string SceneReferenceMarkdown() {
                             k.type != KeyType::kNamedMap;
     const std::string this_section = top_scalar ? std::string("(top level)") : top;
     if (this_section != section) {
+      if (!section.empty()) md << "\n";
       section = this_section;
       if (top_scalar) {
         md << (top_level_sections++ ? "## Top level (continued)\n\n" : "## Top level\n\n");

@@ -1513,6 +1513,7 @@ int ValidateSceneFile(const std::string& path, const std::string& data_dir, std:
       }
     }
     if (!diags.ok()) {
+      diags.SortByLine();
       out << diags.Format();
       return 2;
     }

@@ -337,8 +337,9 @@ bool ParseScene(const SceneDocument& doc, Scene* scene, Diagnostics* diags,
                 const ParseOptions& options = {});
 
 // `upsim validate`: reads, expands the sweep, parses and checks every sweep point. Prints a
-// one-line summary and returns 0, or prints every error (one per line) and returns 2. Never
-// throws.
+// one-line summary and returns 0, or prints every error (one per line, in line order; an error at
+// a swept key names its sweep point, errors shared by all points are printed once) and returns 2.
+// Never throws.
 int ValidateSceneFile(const std::string& path, const std::string& data_dir, std::ostream& out);
 
 // Constants of the rules, stated once.

@@ -278,7 +278,11 @@ bool ApplySweepPoint(const SceneDocument& doc, const SweepPoint& point, SceneDoc
     copy.root = YAML::Load(doc.text);  // a deep copy that keeps every line
     copy.override_lines = doc.override_lines;
     for (size_t i = 0; i < point.overrides.size(); ++i) {
-      const auto& [path, value] = point.overrides[i];
+      const std::string& path = point.overrides[i].first;
+      // A clone: assigning the sweep's own node would merge the whole document's node memory
+      // into every copy (and back), growing with each point. The clone has no marks; its line is
+      // the sweep entry's, from override_lines.
+      const YAML::Node value = YAML::Clone(point.overrides[i].second);
       std::vector<PathSegment> segs;
       if (!SplitKeyPath(path, &segs)) return false;
       YAML::Node cur = copy.root;

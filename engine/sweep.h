@@ -44,8 +44,9 @@ struct SweepPoint {
 // The points of doc's sweep (one empty point when there is none); empty on error.
 std::vector<SweepPoint> ExpandSweep(const SceneDocument& doc, Diagnostics* diags);
 
-// *out = a deep copy of doc (re-parsed from its text) with each override set at its key path
-// (creating the blocks on the way when absent). False when a path cannot be set (its list index
+// *out = a deep copy of doc (re-parsed from its text) with a copy of each override's value set at
+// its key path (creating the blocks on the way when absent); out->override_lines[key path] gets
+// the line of the sweep value, so that ParseScene's errors about it point into the sweep. False when a path cannot be set (its list index
 // does not exist, a block on the way is not a block), with *out untouched.
 bool ApplySweepPoint(const SceneDocument& doc, const SweepPoint& point, SceneDocument* out);
 
