@@ -216,8 +216,8 @@ std::vector<KeySpec> BuildTable() {
           .DefaultText("derived from `user`")
           .Meaning("Slot of each hop (n_hops entries, each 0 .. n_slots - 1)."));
   add(Row("waveforms.*.user", KeyType::kInteger).Range(AtLeast(0)).Default("0").When({"fhss"})
-          .Meaning("User index the hop pattern is derived from when no pattern is given; different users' "
-                   "patterns never share a slot in the same hop."));
+          .Meaning("User index (0 .. n_slots - 1) the hop pattern is derived from when no pattern is given; "
+                   "different users' patterns never share a slot in the same hop."));
   add(Row("waveforms.*.file", KeyType::kString).Required().When({"samples"})
           .Meaning("Text file (one sample per line) or HDF5 file, beside the scene or under data/, at "
                    "sample_rate_hz."));
@@ -542,7 +542,9 @@ const std::vector<std::string>& SceneRules() {
       "orthogonal_chirp and fdm need a `chirp` base (fdm also accepts `fmcw`), fhss an `fhss` base without a "
       "`pattern`; tdm needs slot_s at least as long as the base emission.",
       "Waveforms: orthogonal_chirp member < n_members; an fhss pattern has n_hops entries, each naming an "
-      "existing slot (0 .. n_slots - 1); a samples file exists beside the scene or under the data folder.",
+      "existing slot (0 .. n_slots - 1); an fhss user is below n_slots, and fhss access has at most n_slots "
+      "transmitters (only n_slots users can hop without sharing a slot); a samples file exists beside the "
+      "scene or under the data folder.",
       "sample_rate_hz is at least twice the highest frequency any model of the scene needs: the top of "
       "every waveform (chirp, fmcw: max(f_start_hz, f_stop_hz); orthogonal_chirp: that + (M - 1) / (M "
       "duration_s); tone_burst: frequency_hz; fhss: f_low_hz + n_slots slot_spacing_hz; samples: "

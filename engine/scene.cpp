@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -41,6 +42,11 @@ std::string Join(const std::vector<std::string>& v, const std::string& sep) {
   std::string s;
   for (size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
   return s;
+}
+
+// Whole numbers of the file into int fields, clamped (a count of 1e15 stays huge, not negative).
+int ToInt(long long v) {
+  return static_cast<int>(std::clamp<long long>(v, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
 }
 
 bool Admits(const KeySpec& k, const std::string& type) {
@@ -541,7 +547,7 @@ class Parser {
 
   void ReadTop(const YAML::Node& root) {
     Scene& s = *scene_;
-    s.schema_version = static_cast<int>(r_.Int(root, "", "", "upsim"));
+    s.schema_version = ToInt(r_.Int(root, "", "", "upsim"));
     s.name = r_.Str(root, "", "", "name");
     if (s.name.empty()) s.name = std::filesystem::path(doc_.path).stem().string();
     s.sample_rate_hz = r_.Num(root, "", "", "sample_rate_hz");
@@ -589,7 +595,7 @@ class Parser {
   void ReadPropagation(const YAML::Node& m) {
     PropagationSpec& p = scene_->propagation;
     p.model = static_cast<PropagationModel>(r_.Enum(m, "propagation", "propagation", "model"));
-    p.max_order = static_cast<int>(std::min<long long>(r_.Int(m, "propagation", "propagation", "max_order"), 1 << 20));
+    p.max_order = ToInt(r_.Int(m, "propagation", "propagation", "max_order"));
   }
 
   // Inside the room and at least kMinWallDistanceM from every wall.
@@ -835,11 +841,11 @@ class Parser {
             w.law = static_cast<SweepLaw>(r_.Enum(e, pat, path, "law"));
           } else if (w.type == WaveformType::kFmcw) {
             w.law = static_cast<SweepLaw>(r_.Enum(e, pat, path, "law"));
-            w.n_periods = static_cast<int>(r_.Int(e, pat, path, "n_periods"));
+            w.n_periods = ToInt(r_.Int(e, pat, path, "n_periods"));
             w.emission_duration_s = w.n_periods * w.duration_s;
           } else {
-            w.n_members = static_cast<int>(r_.Int(e, pat, path, "n_members"));
-            w.member = static_cast<int>(r_.Int(e, pat, path, "member"));
+            w.n_members = ToInt(r_.Int(e, pat, path, "n_members"));
+            w.member = ToInt(r_.Int(e, pat, path, "member"));
             if (r_.Good(e, path, "member") && r_.Good(e, path, "n_members") && w.member >= w.n_members) {
               Error(path + ".member", "must be below n_members = " + std::to_string(w.n_members) +
                                           " (members are 0 .. " + std::to_string(w.n_members - 1) + ")");
@@ -852,7 +858,7 @@ class Parser {
           break;
         case WaveformType::kToneBurst:
           w.frequency_hz = r_.Num(e, pat, path, "frequency_hz");
-          w.n_cycles = static_cast<int>(r_.Int(e, pat, path, "n_cycles"));
+          w.n_cycles = ToInt(r_.Int(e, pat, path, "n_cycles"));
           w.top_frequency_hz = w.frequency_hz;
           w.emission_duration_s = w.frequency_hz > 0 ? w.n_cycles / w.frequency_hz : 0;
           top_key_[name] = path + ".frequency_hz";
@@ -860,10 +866,10 @@ class Parser {
         case WaveformType::kFhss: {
           w.f_low_hz = r_.Num(e, pat, path, "f_low_hz");
           w.slot_spacing_hz = r_.Num(e, pat, path, "slot_spacing_hz");
-          w.n_slots = static_cast<int>(r_.Int(e, pat, path, "n_slots"));
-          w.n_hops = static_cast<int>(r_.Int(e, pat, path, "n_hops"));
+          w.n_slots = ToInt(r_.Int(e, pat, path, "n_slots"));
+          w.n_hops = ToInt(r_.Int(e, pat, path, "n_hops"));
           w.hop_duration_s = r_.Num(e, pat, path, "hop_duration_s");
-          w.user = static_cast<int>(r_.Int(e, pat, path, "user"));
+          w.user = ToInt(r_.Int(e, pat, path, "user"));
           for (long long s : r_.IntList(e, path, "pattern")) w.pattern.push_back(static_cast<int>(s));
           if (!w.pattern.empty() && r_.Good(e, path, "n_slots")) {
             for (size_t h = 0; h < w.pattern.size(); ++h) {
@@ -879,7 +885,11 @@ class Parser {
             Error(path + ".pattern", "has " + std::to_string(w.pattern.size()) + " hops, but n_hops = " +
                                          std::to_string(w.n_hops));
           }
-          w.top_frequency_hz = w.f_low_hz + w.n_slots * w.slot_spacing_hz;
+          if (w.pattern.empty() && r_.Good(e, path, "user") && r_.Good(e, path, "n_slots") && w.user >= w.n_slots) {
+            Error(path + ".user", "must be below n_slots = " + std::to_string(w.n_slots) +
+                                      ": only n_slots users can hop without ever sharing a slot in a hop");
+          }
+          w.top_frequency_hz = w.f_low_hz + static_cast<double>(w.n_slots) * w.slot_spacing_hz;
           w.emission_duration_s = w.n_hops * w.hop_duration_s;
           top_key_[name] = path + ".n_slots";
           break;
@@ -958,6 +968,10 @@ class Parser {
             else if (!base->pattern.empty())
               Error("access.scheme", "fhss access derives one pattern per transmitter from its index; remove "
                                      "waveforms." + a.waveform + ".pattern");
+            else if (static_cast<int>(n_tx) > base->n_slots)
+              Error("access.scheme", "fhss access gives each of the " + std::to_string(n_tx) +
+                                         " transmitters its own pattern, but waveforms." + a.waveform + " has only " +
+                                         std::to_string(base->n_slots) + " slots (at most n_slots users never collide)");
             break;
           default:
             break;
@@ -1052,7 +1066,7 @@ class Parser {
     MultipathSpec& mp = scene_->multipath;
     if (!m.IsMap() || !Clean("multipath")) return;
     mp.enabled = true;
-    mp.count = static_cast<int>(r_.Int(m, "multipath", "multipath", "count"));
+    mp.count = ToInt(r_.Int(m, "multipath", "multipath", "count"));
     mp.reflection = r_.Num(m, "multipath", "multipath", "reflection");
     mp.min_separation_s = r_.Num(m, "multipath", "multipath", "min_separation_s");
     mp.max_excess_delay_s = r_.Num(m, "multipath", "multipath", "max_excess_delay_s");
@@ -1209,7 +1223,7 @@ class Parser {
           es.refine = static_cast<Refine>(r_.Enum(e, pat, path, "refine"));
           es.earliest_peak = r_.OptNum(e, path, "earliest_peak");
           es.reference = static_cast<CorrelationReference>(r_.Enum(e, pat, path, "reference"));
-          es.window_samples = static_cast<int>(std::min<long long>(r_.Int(e, pat, path, "window_samples"), 1 << 30));
+          es.window_samples = ToInt(r_.Int(e, pat, path, "window_samples"));
           if (r_.Good(e, path, "window_samples") && record_samples > 0 && es.window_samples > record_samples) {
             Error(path + ".window_samples", "larger than the record (" + Fmt(std::ceil(record_samples)) +
                                                 " samples = duration_s x sample_rate_hz)");
@@ -1218,7 +1232,7 @@ class Parser {
         case EstimatorType::kFmcw:
           es.refine = static_cast<Refine>(r_.Enum(e, pat, path, "refine"));
           es.lowpass_factor = r_.Num(e, pat, path, "lowpass_factor");
-          es.zero_pad = static_cast<int>(std::min<long long>(r_.Int(e, pat, path, "zero_pad"), 1 << 20));
+          es.zero_pad = ToInt(r_.Int(e, pat, path, "zero_pad"));
           es.reference_shift_s = r_.Num(e, pat, path, "reference_shift_s");
           break;
         case EstimatorType::kTemplateXcorr:

@@ -463,6 +463,14 @@ TEST_CASE("waveform parameters are checked", "[scene]") {
   REQUIRE(h.ok);
   CHECK(h.scene.waveforms.at("base").top_frequency_hz == 36000);
   CHECK(h.scene.waveforms.at("base").emission_duration_s == Approx(16 * 0.0022));
+  const Result u = Parse(Replace(21, "  base: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 16, n_hops: 16, "
+                                     "hop_duration_s: 0.0022, user: 16}"),
+                         "fhss_user");
+  CHECK(u.Has(21, "waveforms.base.user = 16: must be below n_slots = 16"));
+  const Result huge = Parse(Replace(21, "  base: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 1e15, "
+                                        "n_hops: 16, hop_duration_s: 0.0022}"),
+                            "fhss_huge");
+  CHECK(huge.Has(3, "sample_rate_hz = 1000000: below twice the highest frequency"));
   const Result f = Parse(Replace(21, "  base: {type: samples, file: missing.txt}"), "missing_samples");
   CHECK(f.Has(21, "waveforms.base.file = missing.txt: no such file beside the scene"));
   const Result g = Parse(Replace(21, "  base: {type: samples, file: chirp_samples.txt}"), "samples_in_data");
@@ -491,6 +499,12 @@ TEST_CASE("access assigns waveforms and start times, and refuses what does not f
   CHECK(overlap.Has(28, "access.slot_s = 0.001: shorter than the base emission (0.005 s): TDM slots would overlap"));
   const Result fh = Parse(text + "access: {scheme: fhss, waveform: base}\n", "access_fhss_on_chirp");
   CHECK(fh.Has(28, "access.scheme = fhss: needs an fhss base waveform, but access.waveform = base is a chirp"));
+  const Result few = Parse(Replace(21, "  base: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 2, n_hops: 16, "
+                                       "hop_duration_s: 0.0022}", text) +
+                               "access: {scheme: fhss, waveform: base}\n",
+                           "access_fhss_slots");
+  CHECK(few.Has(28, "access.scheme = fhss: fhss access gives each of the 3 transmitters its own pattern, but "
+                    "waveforms.base has only 2 slots"));
   const Result both = Parse(std::string(kBase) + "access: {scheme: simultaneous, waveform: base}\n", "access_and_waveform");
   CHECK(both.Has(15, "transmitters[0].waveform = base: set by access: (scheme simultaneous); remove it"));
 }
@@ -522,6 +536,33 @@ TEST_CASE("noise, multipath and estimator options are checked against the scene"
   CHECK(blank.Has(24, "estimators[0].blanking_s = 0.05: not shorter than the record"));
   const Result ep = Parse(Replace(24, "  - {name: cc, type: xcorr, earliest_peak: 1.5}"), "earliest_peak_range");
   CHECK(ep.Has(24, "estimators[0].earliest_peak = 1.5: must be in (0, 1]"));
+}
+
+TEST_CASE("empty transmitter or receiver lists are refused", "[scene]") {
+  std::string text = Replace(15, "", Replace(16, "", Replace(17, "", Replace(14, "transmitters: []"))));
+  text = Replace(25, "", text);  // no positioning: range_only needs no anchors
+  const Result r = Parse(text, "no_transmitters");
+  CHECK(r.Has(14, "transmitters = []: needs at least one transmitter"));
+  const Result rx = Parse(Replace(19, "", Replace(18, "receivers: []")), "no_receivers");
+  CHECK(rx.Has(18, "receivers = []: needs at least one receiver"));
+  const Result missing = Parse(Replace(19, "", Replace(18, "")), "missing_receivers");
+  CHECK(missing.Has(1, "receivers: missing required key"));
+}
+
+TEST_CASE("errors print in line order", "[scene]") {
+  const std::string file = TempPath("line_order");
+  {
+    std::ofstream f(file);
+    f << Replace(3, "sample_rate_hz: 80000", Replace(6, "  temprature_c: 20"));
+  }
+  std::ostringstream out;
+  CHECK(ValidateSceneFile(file, kDataDir, out) == 2);
+  const std::string printed = out.str();
+  INFO(printed);
+  const size_t a = printed.find(file + ":3:"), b = printed.find(file + ":6:");
+  REQUIRE(a != std::string::npos);
+  REQUIRE(b != std::string::npos);
+  CHECK(a < b);
 }
 
 TEST_CASE("positioning needs enough anchors", "[scene]") {
