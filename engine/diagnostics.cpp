@@ -7,7 +7,10 @@ namespace upsim::engine {
 
 std::string Diagnostic::Format() const {
   std::string s = file;
-  if (line > 0) s += ":" + std::to_string(line);
+  if (line > 0) {
+    s += ':';
+    s += std::to_string(line);
+  }
   s += ":";
   if (!key_path.empty()) {
     s += " " + key_path;

@@ -70,7 +70,10 @@ std::string KeyPathProblem(const SceneDocument& doc, const std::string& key_path
         const std::string near = ClosestWord(s.name, names);
         std::string prefix = concrete.empty() ? "" : concrete + ".";
         std::string rest;
-        for (size_t j = i + 1; j < segs.size(); ++j) rest += "." + SegmentText(segs[j]);
+        for (size_t j = i + 1; j < segs.size(); ++j) {
+          rest += '.';
+          rest += SegmentText(segs[j]);
+        }
         std::string rule = "no such key";
         if (near.empty()) rule += " (valid here: " + Join(names, ", ") + ")";
         else rule += " (did you mean " + prefix + near + rest + "?)";
@@ -93,7 +96,8 @@ std::string KeyPathProblem(const SceneDocument& doc, const std::string& key_path
       if (!spec->sweepable) return "cannot be swept";
     }
     pattern = next;
-    concrete += (concrete.empty() ? "" : ".") + SegmentText(s);
+    if (!concrete.empty()) concrete += '.';
+    concrete += SegmentText(s);
   }
   return "";
 }
