@@ -726,7 +726,11 @@ class Parser {
       for (size_t i = 0; i < tx.size(); ++i) {
         const std::string path = "transmitters[" + std::to_string(i) + "]";
         const YAML::Node e = tx[i];
-        if (!e.IsMap()) continue;
+        if (!e.IsMap()) {  // reported by the walk; a placeholder keeps indices aligned
+          scene_->transmitters.emplace_back();
+          tx_nodes_.push_back(e);
+          continue;
+        }
         const std::string pat = "transmitters[]";
         TransmitterSpec t;
         t.id = r_.Str(e, pat, path, "id");
@@ -747,7 +751,10 @@ class Parser {
       for (size_t i = 0; i < rx.size(); ++i) {
         const std::string path = "receivers[" + std::to_string(i) + "]";
         const YAML::Node e = rx[i];
-        if (!e.IsMap()) continue;
+        if (!e.IsMap()) {  // reported by the walk; a placeholder keeps indices aligned
+          scene_->receivers.emplace_back();
+          continue;
+        }
         const std::string pat = "receivers[]";
         ReceiverSpec r;
         r.id = r_.Str(e, pat, path, "id");
@@ -993,7 +1000,7 @@ class Parser {
         t.access_index = static_cast<int>(i);
         t.start_s = a.scheme == AccessScheme::kTdm ? static_cast<double>(i) * a.slot_s : 0.0;
       }
-    } else {
+    } else if (!m.IsDefined()) {
       for (size_t i = 0; i < n_tx; ++i) {
         const std::string path = "transmitters[" + std::to_string(i) + "]";
         if (!Clean(path)) continue;

@@ -264,6 +264,10 @@ TEST_CASE("a wrong type is refused", "[scene]") {
   CHECK(e.Has(12, "propagation.model = image_sorce: not one of image_source | direct (did you mean image_source?)"));
   const Result m = Parse(Replace(22, "noise: 10"), "wrong_type_block");
   CHECK(m.Has(22, "noise = 10: wrong type: expected a block of keys"));
+  const Result elem = Parse(Replace(16, "  - {id: T2, position_m: [3, 1, 3.9], waveform: bsae}", Replace(15, "  - T1")),
+                            "wrong_type_element");
+  CHECK(elem.Has(15, "transmitters[0] = T1: wrong type: expected a block of keys"));
+  CHECK(elem.Has(16, "transmitters[1].waveform = bsae: no waveform of that name"));  // indices stay aligned
   const Result l = Parse(Replace(19, "", Replace(18, "receivers: R1")), "wrong_type_list");
   CHECK(l.Has(18, "receivers = R1: wrong type: expected a list of blocks"));
 }
