@@ -359,6 +359,8 @@ std::string Escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     if (c == '|') out += "\\|";
+    else if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
     else out += c;
   }
   return out;
@@ -556,10 +558,11 @@ const std::vector<std::string>& SceneRules() {
       "the record.",
       "Positioning: passive needs at least 3 transmitters (4 with tdoa), active at least 3 receivers (4 with "
       "tdoa).",
-      "Default duration_s: the latest emission end (start_s + emission length) + the room diagonal / c "
-      "(twice that with reflectors) + multipath.max_excess_delay_s + 5 noise.jitter_s + feedthrough delay "
-      "+ 1 ms (kDefaultDurationMarginS). It is required when a waveform's length is unknown before reading "
-      "it (HDF5 samples).",
+      "Default duration_s: the latest emission end (start_s + emission length) + the larger of (the room "
+      "diagonal / c, twice that with reflectors, + multipath.max_excess_delay_s) and the largest feedthrough "
+      "delay_s, + 5 noise.jitter_s + 1 ms (kDefaultDurationMarginS). The diagonal bounds every direct path "
+      "wherever a placement puts the transducers. duration_s is required when a waveform's length is unknown "
+      "before reading it (HDF5 samples).",
       "Sizes: image sources per transmitter-receiver pair are estimated as (4 pi / 3) (c duration_s)^3 / V "
       "(arrival-time truncation) or (2N + 1)(2N^2 + 2N + 3) / 3 for max_order N, whichever is smaller (1 "
       "for the direct model); all pairs together must not exceed limits.max_images. A record of "
@@ -633,7 +636,7 @@ std::string SceneReferenceMarkdown() {
        << Escape(def) << " | " << Escape(meaning) << " |\n";
   }
   md << "\n## Rules across keys\n\n";
-  for (const std::string& r : SceneRules()) md << "- " << r << "\n";
+  for (const std::string& r : SceneRules()) md << "- " << Escape(r) << "\n";
   return md.str();
 }
 
