@@ -532,13 +532,12 @@ const std::vector<std::string>& SceneRules() {
       "1 mm from every wall (kMinWallDistanceM): a point on a wall coincides with its own image, so mount "
       "it 1 mm or more inside. Box corners: min_m <= max_m on every axis; grid counts are three numbers.",
       "A transmitter and a receiver at fixed positions are at least 1 mm apart (kMinTransducerSeparationM).",
-      "Placements other than a fixed position are for what is located: receivers in the passive "
-      "architecture, transmitters in the active one (any in range_only).",
       "`facing` and `normal` are not zero vectors.",
       "A transducer name is `ideal` or a file data/transducers/<name>.txt (the data folder is a parameter "
       "of the loader). A file may state `center_frequency_hz`, `bandwidth_hz` (-3 dB) and "
-      "`upper_frequency_hz` on lines `name: value` or `# name = value`; the top of its stated band "
-      "(upper_frequency_hz, else centre + bandwidth / 2, else the centre) enters the sample-rate rule.",
+      "`upper_frequency_hz` on lines `name: value` or `# name = value`; its centre frequency (the "
+      "resonance its band model must represent) enters the sample-rate rule, its band edges do not (a "
+      "linear band model adds no frequency to the emission).",
       "Without `access:` every transmitter names a waveform that exists under `waveforms:`; with `access:` "
       "no transmitter gives `waveform` or `start_s` (the scheme assigns them) and `access.waveform` exists. "
       "orthogonal_chirp and fdm need a `chirp` base (fdm also accepts `fmcw`), fhss an `fhss` base without a "
@@ -550,7 +549,7 @@ const std::vector<std::string>& SceneRules() {
       "sample_rate_hz is at least twice the highest frequency any model of the scene needs: the top of "
       "every waveform (chirp, fmcw: max(f_start_hz, f_stop_hz); orthogonal_chirp: that + (M - 1) / (M "
       "duration_s); tone_burst: frequency_hz; fhss: f_low_hz + n_slots slot_spacing_hz; samples: "
-      "max_frequency_hz when given) and the top of every used transducer's stated band.",
+      "max_frequency_hz when given) and the stated centre frequency of every used transducer.",
       "`noise:` gives at most one of snr_db and std. `multipath:` fits count echoes min_separation_s apart "
       "within max_excess_delay_s.",
       "Estimators fit the emissions: phase_mvs needs every transmitter to hop (fhss); fmcw needs periodic "

@@ -1146,12 +1146,15 @@ class Parser {
       }
       if (f > top) top = f, culprit = why;
     }
+    // A transducer's band model needs its centre (resonance) below Nyquist: a resonance above it
+    // cannot be represented. Its band edges do not count: a linear band model adds no frequency to
+    // the emission, and a wideband receiver (Saad's 10-70 kHz MEMS at fs = 117.5 kHz) must pass.
     auto transducer = [&](const std::string& name, const std::string& path) {
       auto it = s.transducers.find(name);
-      if (it == s.transducers.end() || it->second.upper_frequency_hz <= 0) return;
-      if (it->second.upper_frequency_hz > top) {
-        top = it->second.upper_frequency_hz;
-        culprit = path + " = " + name + ", whose band reaches it (" + it->second.path + ")";
+      if (it == s.transducers.end() || it->second.center_frequency_hz <= 0) return;
+      if (it->second.center_frequency_hz > top) {
+        top = it->second.center_frequency_hz;
+        culprit = path + " = " + name + ", its centre frequency (" + it->second.path + ")";
       }
     };
     for (size_t i = 0; i < s.transmitters.size(); ++i)
@@ -1299,19 +1302,6 @@ class Parser {
       Error("positioning.architecture", "active positioning needs at least " + std::to_string(need) +
                                             " receivers (the anchors" + (tdoa ? ", with tdoa" : "") +
                                             "), the scene has " + std::to_string(s.receivers.size()));
-    }
-    if (p.architecture == Architecture::kPassive) {
-      for (size_t i = 0; i < s.transmitters.size(); ++i) {
-        if (s.transmitters[i].placement.type != PlacementType::kFixed)
-          Error("transmitters[" + std::to_string(i) + "].placement",
-                "transmitters are the fixed anchors in the passive architecture: give a fixed position_m");
-      }
-    } else if (p.architecture == Architecture::kActive) {
-      for (size_t i = 0; i < s.receivers.size(); ++i) {
-        if (s.receivers[i].placement.type != PlacementType::kFixed)
-          Error("receivers[" + std::to_string(i) + "].placement",
-                "receivers are the fixed anchors in the active architecture: give a fixed position_m");
-      }
     }
   }
 

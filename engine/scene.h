@@ -263,7 +263,8 @@ struct TransducerInfo {
   std::string name;
   std::string path;                // empty for "ideal"
   double center_frequency_hz = 0;  // 0: not stated
-  double upper_frequency_hz = 0;   // 0: not stated; else the top of the stated band
+  double upper_frequency_hz = 0;   // 0: not stated; else upper_frequency_hz, or centre + bandwidth / 2
+  // Only the centre enters the sample-rate rule (see SceneRules()).
 };
 
 // Sizes the scene implies, compared with limits: by ParseScene.

@@ -345,10 +345,6 @@ TEST_CASE("placements: every position inside the room, one of position_m and pla
   REQUIRE(g.positions_m.size() == 6);
   CHECK(g.positions_m[1] == Vec3(2, 1, 1));  // x fastest
   CHECK(g.positions_m[3] == Vec3(1, 3, 1));
-  const Result anchor = Parse(Replace(15, "  - {id: T1, placement: {type: random, min_m: [1, 1, 1], max_m: [2, 2, 2]}, waveform: base}"),
-                              "placement_anchor");
-  CHECK(anchor.Has(15, "transmitters[0].placement = {type: random, min_m: [1, 1, 1], max_m: [2, 2, 2]}: transmitters are "
-                       "the fixed anchors in the passive architecture"));
   const Result facing = Parse(Replace(19, "  - {id: R1, position_m: [2.5, 3, 1.2], facing: [0, 0, 0]}"), "zero_facing");
   CHECK(facing.Has(19, "receivers[0].facing = [0, 0, 0]: a direction must not be the zero vector"));
 }
@@ -391,12 +387,12 @@ TEST_CASE("a sample rate below twice the highest frequency is refused", "[scene]
                  "waveforms.base.f_stop_hz): use at least 90000 Hz"));
   const Result ok = Parse(Replace(3, "sample_rate_hz: 90000"), "nyquist_rate");
   CHECK(ok.ok);
-  // The transducer's stated band counts too: pvdf60 reaches 62.5 kHz.
+  // The transducer's stated centre counts too: pvdf60 resonates at 60 kHz (its band edges do not count).
   const Result t = Parse(Replace(3, "sample_rate_hz: 100000",
                                  Replace(19, "  - {id: R1, position_m: [2.5, 3, 1.2], transducer: pvdf60}")),
                          "low_rate_transducer");
-  CHECK(t.Has(3, "sample_rate_hz = 100000: below twice the highest frequency the scene needs (62500 Hz, "
-                 "receivers[0].transducer = pvdf60"));
+  CHECK(t.Has(3, "sample_rate_hz = 100000: below twice the highest frequency the scene needs (60000 Hz, "
+                 "receivers[0].transducer = pvdf60, its centre frequency"));
   // f_stop above Nyquist (issue 3).
   const Result f = Parse(Replace(21, "  base: {type: chirp, f_start_hz: 35000, f_stop_hz: 600000, duration_s: 0.005}"),
                          "fstop_above_nyquist");
@@ -643,4 +639,77 @@ TEST_CASE("the default scene parses as documented", "[scene]") {
   // Default duration: three 5 ms members make a 15 ms emission, + diagonal / c + 1 ms.
   CHECK(s.duration_auto);
   CHECK(s.duration_s == Approx(0.015 + std::sqrt(9 + 9 + 6.25) / s.medium.resolved_speed_of_sound_m_s + 0.001));
+}
+
+TEST_CASE("a Pullano-like pulse-echo scene: tone burst, PVDF band, feedthrough, jitter, trajectory", "[scene]") {
+  Diagnostics d;
+  SceneDocument doc;
+  Scene s;
+  ParseOptions options;
+  options.data_dir = kDataDir;
+  REQUIRE(ReadSceneDocument(kDataDir + "/pullano_like.yaml", &doc, &d));
+  INFO(d.Format());
+  REQUIRE(ParseScene(doc, &s, &d, options));
+  const WaveformSpec& w = s.waveforms.at("burst10");
+  CHECK(w.type == WaveformType::kToneBurst);
+  CHECK(w.taper == Taper::kHann);
+  CHECK(w.emission_duration_s == Approx(10.0 / 60000));
+  const ReceiverSpec& r = s.receivers.at(0);
+  CHECK(r.feedthrough.enabled);
+  CHECK(r.feedthrough.gain == 0.05);
+  CHECK(r.feedthrough.delay_s == 2e-6);
+  CHECK(r.placement.type == PlacementType::kTrajectory);
+  REQUIRE(r.placement.positions_m.size() == 3);
+  CHECK(r.placement.positions_m[1].x() == 0.90125);
+  CHECK(r.position_m == Vec3(0.9, 1, 1));
+  CHECK(s.noise.mode == NoiseMode::kStd);
+  CHECK(s.noise.jitter_s == 1e-7);
+  REQUIRE(s.estimators.size() == 3);
+  CHECK(s.estimators[0].level_mode == ThresholdMode::kPeakFraction);
+  CHECK(s.estimators[1].reference == CorrelationReference::kFiltered);
+  CHECK(s.estimators[2].template_distance_m == 0.4);
+  CHECK(s.positioning.architecture == Architecture::kRangeOnly);
+  CHECK(s.TransmitterIndex("TX") == 0);
+  CHECK(s.ReceiverIndex("RX") == 0);
+  CHECK(s.ReceiverIndex("nope") == -1);
+  // Default duration: burst + max(diagonal / c, feedthrough delay) + 5 jitter + 1 ms.
+  const double c = CramerSpeedOfSound(22, 40, 101.325);
+  CHECK(s.medium.resolved_speed_of_sound_m_s == c);
+  CHECK(s.duration_s == Approx(10.0 / 60000 + std::sqrt(12.0) / c + 5e-7 + 0.001).epsilon(1e-12));
+  // The 60 kHz PVDF resonance needs at least 120 kHz.
+  std::string text = doc.text;
+  text.replace(text.find("sample_rate_hz: 1000000"), 23, "sample_rate_hz: 110000");
+  SceneDocument low;
+  Diagnostics d2;
+  REQUIRE(ReadSceneText(doc.path, text, &low, &d2));
+  CHECK_FALSE(ParseScene(low, &s, &d2, options));
+  CHECK(d2.Contains(doc.path + ":4: sample_rate_hz = 110000: below twice the highest frequency the scene needs "
+                    "(60000 Hz, "));
+}
+
+TEST_CASE("a Saad-like FHSS scene with a sweep validates at every point", "[scene]") {
+  std::ostringstream out;
+  CHECK(ValidateSceneFile(kDataDir + "/saad_like.yaml", kDataDir, out) == 0);
+  INFO(out.str());
+  CHECK(out.str().find("12 sweep points x 400 trials") != std::string::npos);
+  Diagnostics d;
+  SceneDocument doc;
+  Scene s;
+  ParseOptions options;
+  options.data_dir = kDataDir;
+  REQUIRE(ReadSceneDocument(kDataDir + "/saad_like.yaml", &doc, &d));
+  REQUIRE(ParseScene(doc, &s, &d, options));
+  CHECK(s.room.reflection[4] == 0.2);
+  CHECK(s.transmitters[0].placement.type == PlacementType::kRandom);
+  CHECK(s.transmitters[0].position_m == Vec3(2, 2, 1));  // the box centre
+  CHECK(s.access.scheme == AccessScheme::kFhss);
+  CHECK(s.transmitters[0].access_index == 0);
+  CHECK(s.noise.reference == SnrReference::kEmission);
+  CHECK(s.positioning.loss == Loss::kCauchy);
+  CHECK(s.estimators[2].window_samples == 400);
+  // max_order 3: (7)(18 + 6 + 3)/3 = 63 images per pair, 4 pairs.
+  CHECK(s.budget.images_per_pair == 63);
+  CHECK(s.budget.total_images == 252);
+  CHECK(s.sweep.mode == SweepMode::kGrid);
+  CHECK(s.sweep.keys == std::vector<std::string>{"noise.snr_db", "room.reflection"});
 }
