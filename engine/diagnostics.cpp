@@ -1,12 +1,16 @@
 #include "engine/diagnostics.h"
 
+#include <algorithm>
 #include <utility>
 
 namespace upsim::engine {
 
 std::string Diagnostic::Format() const {
   std::string s = file;
-  if (line > 0) s += ":" + std::to_string(line);
+  if (line > 0) {
+    s += ':';
+    s += std::to_string(line);
+  }
   s += ":";
   if (!key_path.empty()) {
     s += " " + key_path;
@@ -36,6 +40,11 @@ void Diagnostics::Merge(const Diagnostics& other) {
     }
     if (!seen) errors_.push_back(d);
   }
+}
+
+void Diagnostics::SortByLine() {
+  std::stable_sort(errors_.begin(), errors_.end(),
+                   [](const Diagnostic& a, const Diagnostic& b) { return a.line < b.line; });
 }
 
 std::string Diagnostics::Format() const {

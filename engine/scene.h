@@ -263,7 +263,8 @@ struct TransducerInfo {
   std::string name;
   std::string path;                // empty for "ideal"
   double center_frequency_hz = 0;  // 0: not stated
-  double upper_frequency_hz = 0;   // 0: not stated; else the top of the stated band
+  double upper_frequency_hz = 0;   // 0: not stated; else upper_frequency_hz, or centre + bandwidth / 2
+  // Only the centre enters the sample-rate rule (see SceneRules()).
 };
 
 // Sizes the scene implies, compared with limits: by ParseScene.
@@ -337,8 +338,9 @@ bool ParseScene(const SceneDocument& doc, Scene* scene, Diagnostics* diags,
                 const ParseOptions& options = {});
 
 // `upsim validate`: reads, expands the sweep, parses and checks every sweep point. Prints a
-// one-line summary and returns 0, or prints every error (one per line) and returns 2. Never
-// throws.
+// one-line summary and returns 0, or prints every error (one per line, in line order; an error at
+// a swept key names its sweep point, errors shared by all points are printed once) and returns 2.
+// Never throws.
 int ValidateSceneFile(const std::string& path, const std::string& data_dir, std::ostream& out);
 
 // Constants of the rules, stated once.

@@ -70,7 +70,10 @@ std::string KeyPathProblem(const SceneDocument& doc, const std::string& key_path
         const std::string near = ClosestWord(s.name, names);
         std::string prefix = concrete.empty() ? "" : concrete + ".";
         std::string rest;
-        for (size_t j = i + 1; j < segs.size(); ++j) rest += "." + SegmentText(segs[j]);
+        for (size_t j = i + 1; j < segs.size(); ++j) {
+          rest += '.';
+          rest += SegmentText(segs[j]);
+        }
         std::string rule = "no such key";
         if (near.empty()) rule += " (valid here: " + Join(names, ", ") + ")";
         else rule += " (did you mean " + prefix + near + rest + "?)";
@@ -93,7 +96,8 @@ std::string KeyPathProblem(const SceneDocument& doc, const std::string& key_path
       if (!spec->sweepable) return "cannot be swept";
     }
     pattern = next;
-    concrete += (concrete.empty() ? "" : ".") + SegmentText(s);
+    if (!concrete.empty()) concrete += '.';
+    concrete += SegmentText(s);
   }
   return "";
 }
@@ -278,7 +282,11 @@ bool ApplySweepPoint(const SceneDocument& doc, const SweepPoint& point, SceneDoc
     copy.root = YAML::Load(doc.text);  // a deep copy that keeps every line
     copy.override_lines = doc.override_lines;
     for (size_t i = 0; i < point.overrides.size(); ++i) {
-      const auto& [path, value] = point.overrides[i];
+      const std::string& path = point.overrides[i].first;
+      // A clone: assigning the sweep's own node would merge the whole document's node memory
+      // into every copy (and back), growing with each point. The clone has no marks; its line is
+      // the sweep entry's, from override_lines.
+      const YAML::Node value = YAML::Clone(point.overrides[i].second);
       std::vector<PathSegment> segs;
       if (!SplitKeyPath(path, &segs)) return false;
       YAML::Node cur = copy.root;
