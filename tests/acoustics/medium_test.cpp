@@ -83,7 +83,7 @@ TEST_CASE("ISO 9613-1 absorption matches the published values at 20 C, 50 %, 101
   CHECK(AirAbsorptionIso9613DbPerM(45e3, 20.0, 50.0, 101.325) == Approx(1.49).margin(0.01));
 }
 
-TEST_CASE("ISO 9613-1 at other temperatures, humidities and pressures; the nitrogen term") {
+TEST_CASE("ISO 9613-1 at other temperatures, humidities and pressures, and the nitrogen term") {
   for (double t : {0.0, 10.0, 30.0}) {
     for (double rh : {10.0, 50.0, 90.0}) {
       for (double p : {90.0, 101.325}) {

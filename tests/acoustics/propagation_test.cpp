@@ -287,7 +287,7 @@ TEST_CASE(
   CHECK(RelativeError(approx.samples, rec.samples) > 1e-3);
 }
 
-TEST_CASE("Levels: source level at 0.3 m and sensitivity give volts; amplitude falls as 1 / d") {
+TEST_CASE("Levels: source level at 0.3 m and sensitivity give volts, amplitude falls as 1 / d") {
   TransducerModel tx = IdealTransducer();
   tx.name = "tx";
   tx.source_level_db_spl = 105;
