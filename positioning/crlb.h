@@ -24,12 +24,12 @@
 namespace upsim::positioning {
 
 struct CrlbSummary {
-  double two_e_over_n0 = 0.0;    // sum s^2 / sigma^2 (dimensionless)
-  double rms_frequency_hz = 0.0; // beta, carrier form
-  double rms_bandwidth_hz = 0.0; // beta_env, RMS width about the centre, envelope form
+  double two_e_over_n0 = 0.0;        // sum s^2 / sigma^2 (dimensionless)
+  double rms_frequency_hz = 0.0;     // beta, carrier form
+  double rms_bandwidth_hz = 0.0;     // beta_env, RMS width about the centre, envelope form
   double centre_frequency_hz = 0.0;  // power-weighted mean frequency f_c
-  double carrier_tof_s = 0.0;    // 1 / (2 pi beta sqrt(2E/N0)), standard deviation in seconds
-  double envelope_tof_s = 0.0;   // 1 / (2 pi beta_env sqrt(2E/N0))
+  double carrier_tof_s = 0.0;        // 1 / (2 pi beta sqrt(2E/N0)), standard deviation in seconds
+  double envelope_tof_s = 0.0;       // 1 / (2 pi beta_env sqrt(2E/N0))
 };
 
 // clean_received: the noise-free received signal (any start_s); noise_sigma > 0: standard

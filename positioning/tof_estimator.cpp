@@ -8,20 +8,28 @@ namespace upsim::positioning {
 
 const char* TofStatusName(TofStatus status) {
   switch (status) {
-    case TofStatus::kOk: return "ok";
-    case TofStatus::kNoPeak: return "no_peak";
-    case TofStatus::kAmbiguous: return "ambiguous";
-    case TofStatus::kOutOfRange: return "out_of_range";
-    case TofStatus::kInvalidInput: return "invalid_input";
+    case TofStatus::kOk:
+      return "ok";
+    case TofStatus::kNoPeak:
+      return "no_peak";
+    case TofStatus::kAmbiguous:
+      return "ambiguous";
+    case TofStatus::kOutOfRange:
+      return "out_of_range";
+    case TofStatus::kInvalidInput:
+      return "invalid_input";
   }
   return "unknown";
 }
 
 const char* TofRefineName(TofRefine refine) {
   switch (refine) {
-    case TofRefine::kNone: return "none";
-    case TofRefine::kParabolic: return "parabolic";
-    case TofRefine::kBandLimited: return "band_limited";
+    case TofRefine::kNone:
+      return "none";
+    case TofRefine::kParabolic:
+      return "parabolic";
+    case TofRefine::kBandLimited:
+      return "band_limited";
   }
   return "unknown";
 }
@@ -51,8 +59,8 @@ TofEstimator::~TofEstimator() = default;
 
 bool IsUsableRecord(const Signal& record, int record_samples, double sample_rate_hz, std::string* why) {
   if (static_cast<long>(record.samples.size()) != record_samples)
-    return Fail(why, "record has " + std::to_string(record.samples.size()) + " samples, estimator built for " +
-                         std::to_string(record_samples));
+    return Fail(why, "record has " + std::to_string(record.samples.size()) +
+                         " samples, estimator built for " + std::to_string(record_samples));
   if (!(record.sample_rate_hz == sample_rate_hz))
     return Fail(why, "record sample rate differs from the estimator's");
   if (!std::isfinite(record.start_s)) return Fail(why, "record start time is not finite");

@@ -70,8 +70,8 @@ bool IsKnownTofRefine(TofRefine refine);
 // min_tof_s is also the blanking interval of pulse-echo ranging: set it past the direct
 // crosstalk. Each estimator clips the window further to what its record can hold.
 struct TofSearchWindow {
-  double min_tof_s = 0.0;                                        // default: no acausal arrivals
-  double max_tof_s = std::numeric_limits<double>::infinity();    // default: as far as the record
+  double min_tof_s = 0.0;                                      // default: no acausal arrivals
+  double max_tof_s = std::numeric_limits<double>::infinity();  // default: as far as the record
   bool IsValid(std::string* error) const;
 };
 

@@ -17,8 +17,8 @@ bool IsKnownTofEstimatorType(const std::string& type) {
 
 namespace {
 template <class Estimator, class Options>
-std::unique_ptr<TofEstimator> Build(const Options& options, const Signal& reference, int record_samples, double fs,
-                                    const std::string& name, std::string* error) {
+std::unique_ptr<TofEstimator> Build(const Options& options, const Signal& reference, int record_samples,
+                                    double fs, const std::string& name, std::string* error) {
   std::string why;
   if (!Estimator::IsValidSetup(reference, options, record_samples, fs, &why)) {
     if (error) *error = "estimator '" + name + "': " + why;
@@ -29,15 +29,19 @@ std::unique_ptr<TofEstimator> Build(const Options& options, const Signal& refere
 }  // namespace
 
 std::unique_ptr<TofEstimator> MakeTofEstimator(const TofEstimatorSpec& spec, const Signal& reference,
-                                               int record_samples, double sample_rate_hz, std::string* error) {
+                                               int record_samples, double sample_rate_hz,
+                                               std::string* error) {
   const std::string& t = spec.type;
   try {
     if (t == "threshold")
-      return Build<ThresholdTofEstimator>(spec.threshold, reference, record_samples, sample_rate_hz, spec.name, error);
+      return Build<ThresholdTofEstimator>(spec.threshold, reference, record_samples, sample_rate_hz,
+                                          spec.name, error);
     if (t == "xcorr")
-      return Build<XcorrTofEstimator>(spec.xcorr, reference, record_samples, sample_rate_hz, spec.name, error);
+      return Build<XcorrTofEstimator>(spec.xcorr, reference, record_samples, sample_rate_hz, spec.name,
+                                      error);
     if (t == "phase_mvs")
-      return Build<PhaseMvsTofEstimator>(spec.phase_mvs, reference, record_samples, sample_rate_hz, spec.name, error);
+      return Build<PhaseMvsTofEstimator>(spec.phase_mvs, reference, record_samples, sample_rate_hz, spec.name,
+                                         error);
     if (t == "fmcw")
       return Build<FmcwTofEstimator>(spec.fmcw, reference, record_samples, sample_rate_hz, spec.name, error);
     if (t == "template_xcorr")

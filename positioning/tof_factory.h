@@ -35,7 +35,6 @@ bool IsKnownTofEstimatorType(const std::string& type);
 // it; nullptr and *error set for an unknown type or a refused configuration. Never throws on a
 // bad spec.
 std::unique_ptr<TofEstimator> MakeTofEstimator(const TofEstimatorSpec& spec, const Signal& reference,
-                                               int record_samples, double sample_rate_hz,
-                                               std::string* error);
+                                               int record_samples, double sample_rate_hz, std::string* error);
 
 }  // namespace upsim::positioning

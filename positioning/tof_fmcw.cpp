@@ -13,7 +13,8 @@ namespace upsim::positioning {
 bool FmcwOptions::IsValid(std::string* error) const {
   if (!(f_start_hz > 0.0) || !(f_stop_hz > 0.0) || !std::isfinite(f_start_hz) || !std::isfinite(f_stop_hz))
     return Fail(error, "fmcw: f_start_hz and f_stop_hz must be > 0");
-  if (f_start_hz == f_stop_hz) return Fail(error, "fmcw: the chirp has no bandwidth (f_start_hz == f_stop_hz)");
+  if (f_start_hz == f_stop_hz)
+    return Fail(error, "fmcw: the chirp has no bandwidth (f_start_hz == f_stop_hz)");
   if (!(period_s > 0.0) || !std::isfinite(period_s)) return Fail(error, "fmcw: period_s must be > 0");
   if (n_periods < 2) return Fail(error, "fmcw: the emission must be periodic (n_periods >= 2)");
   if (!(reference_shift_s >= 0.0 && reference_shift_s < 0.5 * period_s))
@@ -34,7 +35,8 @@ bool FmcwTofEstimator::IsValidSetup(const Signal& reference, const FmcwOptions& 
   if (!CheckReference(reference, sample_rate_hz, "fmcw", error)) return false;
   const double p = options.period_s * sample_rate_hz;
   const long pn = std::lround(p);
-  if (std::abs(p - pn) > 1e-6 || pn < 8) return Fail(error, "fmcw: period_s x fs must be a whole number (>= 8) of samples");
+  if (std::abs(p - pn) > 1e-6 || pn < 8)
+    return Fail(error, "fmcw: period_s x fs must be a whole number (>= 8) of samples");
   const long nref = static_cast<long>(reference.samples.size());
   if (nref < options.n_periods * pn)
     return Fail(error, "fmcw: the reference holds fewer than n_periods periods (not a periodic emission)");
@@ -46,7 +48,8 @@ bool FmcwTofEstimator::IsValidSetup(const Signal& reference, const FmcwOptions& 
     diff += (u - v) * (u - v);
     norm += v * v;
   }
-  if (!(norm > 0.0) || diff > 1e-6 * norm) return Fail(error, "fmcw: the reference is not periodic with period_s");
+  if (!(norm > 0.0) || diff > 1e-6 * norm)
+    return Fail(error, "fmcw: the reference is not periodic with period_s");
   if (record_samples < options.n_periods * pn)
     return Fail(error, "fmcw: the record is shorter than the emission's n_periods periods");
   const double b_hz = std::abs(options.f_stop_hz - options.f_start_hz);
@@ -77,7 +80,8 @@ FmcwTofEstimator::FmcwTofEstimator(const Signal& reference, const FmcwOptions& o
     std::vector<Complex> full(p, 0.0);
     for (int k = 0; k < static_cast<int>(s.size()); ++k) {
       const double w = (k == 0 || 2 * k == p) ? 1.0 : 2.0;
-      full[k] = w * s[k] * std::polar(1.0, kTwoPi * k * options.reference_shift_s * fs / p) / static_cast<double>(p);
+      full[k] = w * s[k] * std::polar(1.0, kTwoPi * k * options.reference_shift_s * fs / p) /
+                static_cast<double>(p);
     }
     ComplexFft cfft(p);
     std::vector<Complex> a(p);
@@ -184,7 +188,8 @@ TofEstimate FmcwTofEstimator::Estimate(const Signal& record) const {
   // Which segment is the longer: the beat at -delta_f (delta_t < T/2) or at +delta_f.
   const double a_mag = std::abs(spec[(dft_size_ - kp) % dft_size_]);
   const double b_mag = std::abs(spec[kp]);
-  out.status = (kp > 0 && b_mag > a_mag) || dt >= 0.5 * options_.period_s ? TofStatus::kOutOfRange : TofStatus::kOk;
+  out.status =
+      (kp > 0 && b_mag > a_mag) || dt >= 0.5 * options_.period_s ? TofStatus::kOutOfRange : TofStatus::kOk;
   return out;
 }
 

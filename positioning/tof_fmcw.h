@@ -43,14 +43,14 @@
 namespace upsim::positioning {
 
 struct FmcwOptions {
-  double f_start_hz = 37.5e3;          // chirp start (Laureti: 37.5 kHz)
-  double f_stop_hz = 42.5e3;           // chirp stop (Laureti: 42.5 kHz), != f_start_hz
-  double period_s = 4e-3;              // T, one chirp period (Laureti: 4 ms)
-  int n_periods = 2;                   // periods in the emission, >= 2 (Laureti: 2)
-  double reference_shift_s = 0.0;      // t0 of eq. 15, in [0, T/2); 0 = standard FMCW
-  double lowpass_cutoff_factor = 1.15; // cut-off / B (Laureti: 1.15), > 0
-  int lowpass_order = 4;               // Butterworth order per pass, even, 2..8
-  int zero_pad_factor = 1;             // DFT length / window length, 1..64
+  double f_start_hz = 37.5e3;                // chirp start (Laureti: 37.5 kHz)
+  double f_stop_hz = 42.5e3;                 // chirp stop (Laureti: 42.5 kHz), != f_start_hz
+  double period_s = 4e-3;                    // T, one chirp period (Laureti: 4 ms)
+  int n_periods = 2;                         // periods in the emission, >= 2 (Laureti: 2)
+  double reference_shift_s = 0.0;            // t0 of eq. 15, in [0, T/2); 0 = standard FMCW
+  double lowpass_cutoff_factor = 1.15;       // cut-off / B (Laureti: 1.15), > 0
+  int lowpass_order = 4;                     // Butterworth order per pass, even, 2..8
+  int zero_pad_factor = 1;                   // DFT length / window length, 1..64
   TofRefine refine = TofRefine::kParabolic;  // none | parabolic
   bool IsValid(std::string* error) const;
 };
@@ -79,7 +79,7 @@ class FmcwTofEstimator final : public TofEstimator {
   int period_samples_ = 0;
   int window_samples_ = 0;  // (n_periods - 1) P
   int dft_size_ = 0;
-  int pad_samples_ = 0;     // filtfilt end padding
+  int pad_samples_ = 0;         // filtfilt end padding
   std::vector<Complex> mixer_;  // conj(s_a(t + t0)) over one period
   std::vector<Biquad> sections_;
   std::unique_ptr<ComplexFft> fft_;

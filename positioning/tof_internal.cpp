@@ -10,7 +10,8 @@ namespace upsim::positioning {
 
 bool CheckReference(const Signal& reference, double sample_rate_hz, const char* who, std::string* error) {
   const std::string w(who);
-  if (!(sample_rate_hz > 0.0) || !std::isfinite(sample_rate_hz)) return Fail(error, w + ": sample rate must be > 0");
+  if (!(sample_rate_hz > 0.0) || !std::isfinite(sample_rate_hz))
+    return Fail(error, w + ": sample rate must be > 0");
   if (!(std::abs(reference.sample_rate_hz - sample_rate_hz) <= 1e-9 * sample_rate_hz))
     return Fail(error, w + ": the reference's sample rate differs from the record's");
   if (reference.samples.empty()) return Fail(error, w + ": the reference is empty");
@@ -24,13 +25,16 @@ bool CheckReference(const Signal& reference, double sample_rate_hz, const char* 
   return true;
 }
 
-LagInterval IntersectWindow(const LagInterval& valid, const TofSearchWindow& window, double offset, double fs) {
+LagInterval IntersectWindow(const LagInterval& valid, const TofSearchWindow& window, double offset,
+                            double fs) {
   LagInterval r = valid;
   const double a = window.min_tof_s * fs - offset;
   const double b = window.max_tof_s * fs - offset;
   if (std::isfinite(a)) r.lo = std::max(r.lo, std::ceil(a - 1e-9));
-  if (std::isfinite(b)) r.hi = std::min(r.hi, std::floor(b + 1e-9));
-  else if (b < 0) r.hi = r.lo - 1.0;
+  if (std::isfinite(b))
+    r.hi = std::min(r.hi, std::floor(b + 1e-9));
+  else if (b < 0)
+    r.hi = r.lo - 1.0;
   return r;
 }
 

@@ -22,7 +22,8 @@ struct LagInterval {
 };
 
 // valid intersected with the TOF window, where lag L means TOF = (L + offset) / fs; integer ends.
-LagInterval IntersectWindow(const LagInterval& valid, const TofSearchWindow& window, double offset, double fs);
+LagInterval IntersectWindow(const LagInterval& valid, const TofSearchWindow& window, double offset,
+                            double fs);
 
 struct CorrelationPeak {
   TofStatus status = TofStatus::kNoPeak;

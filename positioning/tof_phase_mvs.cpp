@@ -15,13 +15,16 @@ bool PhaseMvsOptions::IsValid(std::string* error) const {
   if (!xcorr.IsValid(error)) return false;
   if (hops.empty()) return Fail(error, "phase_mvs: no hops (the emission is not frequency-hopping)");
   for (const PhaseHop& h : hops) {
-    if (!std::isfinite(h.start_s) || h.start_s < 0.0) return Fail(error, "phase_mvs: hop start_s must be >= 0");
-    if (!(h.duration_s > 0.0) || !std::isfinite(h.duration_s)) return Fail(error, "phase_mvs: hop duration_s must be > 0");
+    if (!std::isfinite(h.start_s) || h.start_s < 0.0)
+      return Fail(error, "phase_mvs: hop start_s must be >= 0");
+    if (!(h.duration_s > 0.0) || !std::isfinite(h.duration_s))
+      return Fail(error, "phase_mvs: hop duration_s must be > 0");
     if (!(h.frequency_hz > 0.0) || !std::isfinite(h.frequency_hz))
       return Fail(error, "phase_mvs: hop frequency_hz must be > 0");
   }
   if (window_samples < 0) return Fail(error, "phase_mvs: window_samples must be >= 0");
-  if (!(min_coherence >= 0.0 && min_coherence <= 1.0)) return Fail(error, "phase_mvs: min_coherence must be in [0, 1]");
+  if (!(min_coherence >= 0.0 && min_coherence <= 1.0))
+    return Fail(error, "phase_mvs: min_coherence must be in [0, 1]");
   return true;
 }
 
@@ -36,23 +39,26 @@ HopSamples HopRange(const PhaseHop& h, double fs) {
 }
 }  // namespace
 
-bool PhaseMvsTofEstimator::IsValidSetup(const Signal& reference, const PhaseMvsOptions& options, int record_samples,
-                                        double sample_rate_hz, std::string* error) {
+bool PhaseMvsTofEstimator::IsValidSetup(const Signal& reference, const PhaseMvsOptions& options,
+                                        int record_samples, double sample_rate_hz, std::string* error) {
   if (!options.IsValid(error)) return false;
-  if (!XcorrTofEstimator::IsValidSetup(reference, options.xcorr, record_samples, sample_rate_hz, error)) return false;
+  if (!XcorrTofEstimator::IsValidSetup(reference, options.xcorr, record_samples, sample_rate_hz, error))
+    return false;
   const long nref = static_cast<long>(reference.samples.size());
   for (const PhaseHop& h : options.hops) {
     const HopSamples r = HopRange(h, sample_rate_hz);
     if (r.a < 0 || r.b >= nref) return Fail(error, "phase_mvs: a hop lies outside the reference");
     if (r.b - r.a + 1 < 2) return Fail(error, "phase_mvs: a hop is shorter than two samples");
-    if (h.frequency_hz >= 0.5 * sample_rate_hz) return Fail(error, "phase_mvs: a hop frequency is at or above fs/2");
+    if (h.frequency_hz >= 0.5 * sample_rate_hz)
+      return Fail(error, "phase_mvs: a hop frequency is at or above fs/2");
   }
-  if (options.window_samples > record_samples) return Fail(error, "phase_mvs: window_samples is larger than the record");
+  if (options.window_samples > record_samples)
+    return Fail(error, "phase_mvs: window_samples is larger than the record");
   return true;
 }
 
-PhaseMvsTofEstimator::PhaseMvsTofEstimator(const Signal& reference, const PhaseMvsOptions& options, int record_samples,
-                                           double sample_rate_hz)
+PhaseMvsTofEstimator::PhaseMvsTofEstimator(const Signal& reference, const PhaseMvsOptions& options,
+                                           int record_samples, double sample_rate_hz)
     : options_(options) {
   std::string error;
   if (!IsValidSetup(reference, options, record_samples, sample_rate_hz, &error)) throw UpsimError(error);
@@ -67,7 +73,8 @@ PhaseMvsTofEstimator::PhaseMvsTofEstimator(const Signal& reference, const PhaseM
     hop.length = static_cast<int>(r.b - r.a + 1);
     hop.omega = kTwoPi * h.frequency_hz / sample_rate_hz;
     Complex x = 0.0;
-    for (int n = 0; n < hop.length; ++n) x += reference.samples[hop.offset + n] * std::polar(1.0, -hop.omega * n);
+    for (int n = 0; n < hop.length; ++n)
+      x += reference.samples[hop.offset + n] * std::polar(1.0, -hop.omega * n);
     hop.x = x;
     hops_.push_back(hop);
   }
@@ -77,7 +84,8 @@ PhaseMvsTofEstimator::~PhaseMvsTofEstimator() = default;
 
 TofEstimate PhaseMvsTofEstimator::Estimate(const Signal& record) const {
   const TofEstimate coarse = coarse_->Estimate(record);
-  if (coarse.status == TofStatus::kInvalidInput || coarse.status == TofStatus::kNoPeak || !std::isfinite(coarse.tof_s))
+  if (coarse.status == TofStatus::kInvalidInput || coarse.status == TofStatus::kNoPeak ||
+      !std::isfinite(coarse.tof_s))
     return coarse;
   TofEstimate e = EstimateFrom(record, coarse.tof_s);
   if (coarse.status != TofStatus::kOk && e.status == TofStatus::kOk) e.status = coarse.status;
@@ -86,7 +94,8 @@ TofEstimate PhaseMvsTofEstimator::Estimate(const Signal& record) const {
 
 TofEstimate PhaseMvsTofEstimator::EstimateFrom(const Signal& record, double coarse_tof_s) const {
   TofEstimate out;
-  if (!IsUsableRecord(record, record_samples_, sample_rate_hz_, nullptr) || !std::isfinite(coarse_tof_s)) return out;
+  if (!IsUsableRecord(record, record_samples_, sample_rate_hz_, nullptr) || !std::isfinite(coarse_tof_s))
+    return out;
   const double fs = sample_rate_hz_;
   const double offset = (record.start_s - reference_start_s_) * fs;  // TOF = (lag + offset) / fs
   const long l_cross = std::lround(coarse_tof_s * fs - offset);

@@ -10,18 +10,23 @@
 namespace upsim::positioning {
 
 bool TemplateXcorrOptions::IsValid(std::string* error) const {
-  if (!std::isfinite(template_tof_s)) return Fail(error, "template_xcorr: template_tof_s (the calibrated TOF) is required");
+  if (!std::isfinite(template_tof_s))
+    return Fail(error, "template_xcorr: template_tof_s (the calibrated TOF) is required");
   if (template_record.samples.empty()) return Fail(error, "template_xcorr: the template record is empty");
   for (double v : {pulse_start_s, pulse_end_s, echo_start_s, echo_end_s})
     if (std::isinf(v)) return Fail(error, "template_xcorr: a window bound is infinite");
-  if (std::isnan(pulse_start_s) != std::isnan(pulse_end_s) || std::isnan(echo_start_s) != std::isnan(echo_end_s))
+  if (std::isnan(pulse_start_s) != std::isnan(pulse_end_s) ||
+      std::isnan(echo_start_s) != std::isnan(echo_end_s))
     return Fail(error, "template_xcorr: give both ends of a window or neither");
-  if (!(window_guard >= 0.0 && window_guard <= 10.0)) return Fail(error, "template_xcorr: window_guard must be in [0, 10]");
-  if (!(max_jitter_s >= 0.0) || !std::isfinite(max_jitter_s)) return Fail(error, "template_xcorr: max_jitter_s must be >= 0");
+  if (!(window_guard >= 0.0 && window_guard <= 10.0))
+    return Fail(error, "template_xcorr: window_guard must be in [0, 10]");
+  if (!(max_jitter_s >= 0.0) || !std::isfinite(max_jitter_s))
+    return Fail(error, "template_xcorr: max_jitter_s must be >= 0");
   if (!(max_tof_change_s > 0.0) || !std::isfinite(max_tof_change_s))
     return Fail(error, "template_xcorr: max_tof_change_s must be > 0");
   if (!IsKnownTofRefine(refine)) return Fail(error, "template_xcorr: unknown refine");
-  if (!(band_loss > 0.0 && band_loss <= 0.1)) return Fail(error, "template_xcorr: band_loss must be in (0, 0.1]");
+  if (!(band_loss > 0.0 && band_loss <= 0.1))
+    return Fail(error, "template_xcorr: band_loss must be in (0, 0.1]");
   return true;
 }
 
@@ -42,8 +47,10 @@ Windows ComputeWindows(const Signal& reference, const TemplateXcorrOptions& o, d
     ee = reference.start_s + o.template_tof_s + dur + guard;
   }
   const double t0 = o.template_record.start_s;
-  return {static_cast<long>(std::ceil((ps - t0) * fs - 1e-9)), static_cast<long>(std::floor((pe - t0) * fs + 1e-9)),
-          static_cast<long>(std::ceil((es - t0) * fs - 1e-9)), static_cast<long>(std::floor((ee - t0) * fs + 1e-9))};
+  return {static_cast<long>(std::ceil((ps - t0) * fs - 1e-9)),
+          static_cast<long>(std::floor((pe - t0) * fs + 1e-9)),
+          static_cast<long>(std::ceil((es - t0) * fs - 1e-9)),
+          static_cast<long>(std::floor((ee - t0) * fs + 1e-9))};
 }
 }  // namespace
 
@@ -54,7 +61,8 @@ bool TemplateXcorrTofEstimator::IsValidSetup(const Signal& reference, const Temp
   if (static_cast<long>(reference.samples.size()) > record_samples)
     return Fail(error, "template_xcorr: the reference is longer than the record");
   const Signal& t = options.template_record;
-  if (static_cast<long>(t.samples.size()) != record_samples || !(std::abs(t.sample_rate_hz - sample_rate_hz) <= 1e-9 * sample_rate_hz))
+  if (static_cast<long>(t.samples.size()) != record_samples ||
+      !(std::abs(t.sample_rate_hz - sample_rate_hz) <= 1e-9 * sample_rate_hz))
     return Fail(error, "template_xcorr: the template record's length or rate differs from the records'");
   if (!std::isfinite(t.start_s)) return Fail(error, "template_xcorr: the template start time is not finite");
   for (double v : t.samples)
@@ -64,13 +72,15 @@ bool TemplateXcorrTofEstimator::IsValidSetup(const Signal& reference, const Temp
   if (w.pa < 0 || w.pb >= n || w.ea < 0 || w.eb >= n || w.pb - w.pa < 1 || w.eb - w.ea < 1)
     return Fail(error, "template_xcorr: the pulse or echo window lies outside the template record");
   if (!(w.pb < w.ea || w.eb < w.pa)) return Fail(error, "template_xcorr: the pulse and echo windows overlap");
-  if (!(SegmentNorm(t.samples, w.pa, w.pb - w.pa + 1) > 0.0) || !(SegmentNorm(t.samples, w.ea, w.eb - w.ea + 1) > 0.0))
+  if (!(SegmentNorm(t.samples, w.pa, w.pb - w.pa + 1) > 0.0) ||
+      !(SegmentNorm(t.samples, w.ea, w.eb - w.ea + 1) > 0.0))
     return Fail(error, "template_xcorr: the template has no energy in the pulse or echo window");
   return true;
 }
 
-TemplateXcorrTofEstimator::TemplateXcorrTofEstimator(const Signal& reference, const TemplateXcorrOptions& options,
-                                                     int record_samples, double sample_rate_hz)
+TemplateXcorrTofEstimator::TemplateXcorrTofEstimator(const Signal& reference,
+                                                     const TemplateXcorrOptions& options, int record_samples,
+                                                     double sample_rate_hz)
     : options_(options) {
   std::string error;
   if (!IsValidSetup(reference, options, record_samples, sample_rate_hz, &error)) throw UpsimError(error);
@@ -128,7 +138,8 @@ TofEstimate TemplateXcorrTofEstimator::Estimate(const Signal& record) const {
   echo_filter_->Correlate(tw.spectrum.data(), &ew);
   // The echo window may not start before the pulse window ends (as in the template).
   const LagInterval echo_lags{std::max(le0 + dp - chg, p.lag + pulse_length_), le0 + dp + chg};
-  const CorrelationPeak e = FindCorrelationPeak(*echo_filter_, ew, clip(echo_lags), 0.0, false, options_.refine);
+  const CorrelationPeak e =
+      FindCorrelationPeak(*echo_filter_, ew, clip(echo_lags), 0.0, false, options_.refine);
   if (e.status == TofStatus::kNoPeak) {
     out.status = e.status;
     return out;

@@ -42,30 +42,30 @@
 namespace upsim::positioning {
 
 struct TemplateXcorrOptions {
-  Signal template_record;       // the calibrated record (same rate and length as later records)
+  Signal template_record;  // the calibrated record (same rate and length as later records)
   double template_tof_s = std::numeric_limits<double>::quiet_NaN();  // TOF_0, required
   double pulse_start_s = std::numeric_limits<double>::quiet_NaN();   // window of s_a (NaN: auto)
   double pulse_end_s = std::numeric_limits<double>::quiet_NaN();
-  double echo_start_s = std::numeric_limits<double>::quiet_NaN();    // window of s_b (NaN: auto)
+  double echo_start_s = std::numeric_limits<double>::quiet_NaN();  // window of s_b (NaN: auto)
   double echo_end_s = std::numeric_limits<double>::quiet_NaN();
-  double window_guard = 0.1;          // widening of the automatic windows, x reference duration
-  double max_jitter_s = 20e-6;        // pulse-pulse search half-width, >= 0
-  double max_tof_change_s = 2e-3;     // echo search half-width around the template's echo, > 0
+  double window_guard = 0.1;       // widening of the automatic windows, x reference duration
+  double max_jitter_s = 20e-6;     // pulse-pulse search half-width, >= 0
+  double max_tof_change_s = 2e-3;  // echo search half-width around the template's echo, > 0
   TofRefine refine = TofRefine::kParabolic;
-  double band_loss = 1e-4;            // as in tof_xcorr.h
+  double band_loss = 1e-4;  // as in tof_xcorr.h
   bool IsValid(std::string* error) const;
 };
 
 class TemplateXcorrTofEstimator final : public TofEstimator {
  public:
   // reference: the emission (used for the automatic windows and as the band of the filters).
-  TemplateXcorrTofEstimator(const Signal& reference, const TemplateXcorrOptions& options,
-                            int record_samples, double sample_rate_hz);
+  TemplateXcorrTofEstimator(const Signal& reference, const TemplateXcorrOptions& options, int record_samples,
+                            double sample_rate_hz);
   ~TemplateXcorrTofEstimator() override;
   // Also refuses a template of another length or rate, windows outside the template, a pulse
   // window that overlaps the echo window, a template with NaN or no energy in a window.
-  static bool IsValidSetup(const Signal& reference, const TemplateXcorrOptions& options,
-                           int record_samples, double sample_rate_hz, std::string* error);
+  static bool IsValidSetup(const Signal& reference, const TemplateXcorrOptions& options, int record_samples,
+                           double sample_rate_hz, std::string* error);
   TofEstimate Estimate(const Signal& record) const override;
   const char* type() const override { return "template_xcorr"; }
   const BandMatchedFilter& pulse_filter() const { return *pulse_filter_; }

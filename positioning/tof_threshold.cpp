@@ -10,16 +10,22 @@
 namespace upsim::positioning {
 
 bool ParseThresholdDetector(const std::string& name, ThresholdDetector* detector) {
-  if (name == "rectified") *detector = ThresholdDetector::kRectified;
-  else if (name == "envelope") *detector = ThresholdDetector::kEnvelope;
-  else return false;
+  if (name == "rectified")
+    *detector = ThresholdDetector::kRectified;
+  else if (name == "envelope")
+    *detector = ThresholdDetector::kEnvelope;
+  else
+    return false;
   return true;
 }
 
 bool ParseThresholdLevel(const std::string& name, ThresholdLevel* level) {
-  if (name == "noise_multiple") *level = ThresholdLevel::kNoiseMultiple;
-  else if (name == "fraction_of_max") *level = ThresholdLevel::kFractionOfMax;
-  else return false;
+  if (name == "noise_multiple")
+    *level = ThresholdLevel::kNoiseMultiple;
+  else if (name == "fraction_of_max")
+    *level = ThresholdLevel::kFractionOfMax;
+  else
+    return false;
   return true;
 }
 
@@ -28,20 +34,24 @@ bool ThresholdOptions::IsValid(std::string* error) const {
   if (detector != ThresholdDetector::kRectified && detector != ThresholdDetector::kEnvelope)
     return Fail(error, "threshold: unknown detector");
   if (level == ThresholdLevel::kNoiseMultiple) {
-    if (!(noise_multiple > 0.0) || !std::isfinite(noise_multiple)) return Fail(error, "threshold: noise_multiple must be > 0");
-    if (!(noise_window_s > 0.0) || !std::isfinite(noise_window_s)) return Fail(error, "threshold: noise_window_s must be > 0");
+    if (!(noise_multiple > 0.0) || !std::isfinite(noise_multiple))
+      return Fail(error, "threshold: noise_multiple must be > 0");
+    if (!(noise_window_s > 0.0) || !std::isfinite(noise_window_s))
+      return Fail(error, "threshold: noise_window_s must be > 0");
   } else if (level == ThresholdLevel::kFractionOfMax) {
-    if (!(fraction_of_max > 0.0 && fraction_of_max <= 1.0)) return Fail(error, "threshold: fraction_of_max must be in (0, 1]");
+    if (!(fraction_of_max > 0.0 && fraction_of_max <= 1.0))
+      return Fail(error, "threshold: fraction_of_max must be in (0, 1]");
   } else {
     return Fail(error, "threshold: unknown level mode");
   }
-  if (!std::isfinite(delay_compensation_s)) return Fail(error, "threshold: delay_compensation_s must be finite");
+  if (!std::isfinite(delay_compensation_s))
+    return Fail(error, "threshold: delay_compensation_s must be finite");
   if (!(band_loss > 0.0 && band_loss <= 0.1)) return Fail(error, "threshold: band_loss must be in (0, 0.1]");
   return true;
 }
 
-bool ThresholdTofEstimator::IsValidSetup(const Signal& reference, const ThresholdOptions& options, int record_samples,
-                                         double sample_rate_hz, std::string* error) {
+bool ThresholdTofEstimator::IsValidSetup(const Signal& reference, const ThresholdOptions& options,
+                                         int record_samples, double sample_rate_hz, std::string* error) {
   if (!options.IsValid(error)) return false;
   if (!CheckReference(reference, sample_rate_hz, "threshold", error)) return false;
   if (record_samples < 2) return Fail(error, "threshold: record_samples must be >= 2");
@@ -67,7 +77,8 @@ ThresholdTofEstimator::ThresholdTofEstimator(const Signal& reference, const Thre
   if (options.detector == ThresholdDetector::kEnvelope) {
     const int n = NextFastFftSize(record_samples);
     transform_ = std::make_unique<RecordTransform>(n);
-    band_ = std::make_unique<BandMatchedFilter>(reference.samples, n, options.band_loss, /*unit_weights=*/true);
+    band_ =
+        std::make_unique<BandMatchedFilter>(reference.samples, n, options.band_loss, /*unit_weights=*/true);
   }
 }
 
@@ -89,7 +100,8 @@ TofEstimate ThresholdTofEstimator::Estimate(const Signal& record) const {
     transform_->Forward(record.samples.data(), record_samples_, &tw);
     band_->Correlate(tw.spectrum.data(), &bw);
     h = band_->lag_step_samples();
-    const int count = std::min(band_->decimated_size(), static_cast<int>(std::floor((record_samples_ - 1) / h)) + 1);
+    const int count =
+        std::min(band_->decimated_size(), static_cast<int>(std::floor((record_samples_ - 1) / h)) + 1);
     d.Resize(count);
     for (int j = 0; j < count; ++j) d[j] = std::sqrt(band_->DecimatedEnvelopeSquared(bw, j));
   }
@@ -98,8 +110,10 @@ TofEstimate ThresholdTofEstimator::Estimate(const Signal& record) const {
   // Search window in grid indices: TOF = t - reference.start - compensation.
   const double shift = reference_start_s_ + options_.delay_compensation_s - record.start_s;
   double jlo = 0.0, jhi = count - 1.0;
-  if (std::isfinite(options_.window.min_tof_s)) jlo = std::max(jlo, std::ceil((options_.window.min_tof_s + shift) * fs / h - 1e-9));
-  if (std::isfinite(options_.window.max_tof_s)) jhi = std::min(jhi, std::floor((options_.window.max_tof_s + shift) * fs / h + 1e-9));
+  if (std::isfinite(options_.window.min_tof_s))
+    jlo = std::max(jlo, std::ceil((options_.window.min_tof_s + shift) * fs / h - 1e-9));
+  if (std::isfinite(options_.window.max_tof_s))
+    jhi = std::min(jhi, std::floor((options_.window.max_tof_s + shift) * fs / h + 1e-9));
   if (jlo > jhi) {
     out.status = TofStatus::kOutOfRange;
     return out;

@@ -39,14 +39,14 @@ bool ParseThresholdDetector(const std::string& name, ThresholdDetector* detector
 bool ParseThresholdLevel(const std::string& name, ThresholdLevel* level);
 
 struct ThresholdOptions {
-  TofSearchWindow window;                                   // where a crossing counts
+  TofSearchWindow window;  // where a crossing counts
   ThresholdDetector detector = ThresholdDetector::kRectified;
   ThresholdLevel level = ThresholdLevel::kNoiseMultiple;
-  double noise_multiple = 5.0;       // level = this x noise RMS (kNoiseMultiple), > 0
-  double noise_window_s = 1e-3;      // leading noise-only part of the record (kNoiseMultiple), > 0
-  double fraction_of_max = 0.5;      // level = this x max (kFractionOfMax), in (0, 1]
-  double delay_compensation_s = 0.0; // subtracted from the crossing time (calibrated rise time)
-  double band_loss = 1e-4;           // envelope detector: band tolerance as in tof_xcorr.h
+  double noise_multiple = 5.0;        // level = this x noise RMS (kNoiseMultiple), > 0
+  double noise_window_s = 1e-3;       // leading noise-only part of the record (kNoiseMultiple), > 0
+  double fraction_of_max = 0.5;       // level = this x max (kFractionOfMax), in (0, 1]
+  double delay_compensation_s = 0.0;  // subtracted from the crossing time (calibrated rise time)
+  double band_loss = 1e-4;            // envelope detector: band tolerance as in tof_xcorr.h
   bool IsValid(std::string* error) const;
 };
 

@@ -13,8 +13,10 @@ namespace upsim::positioning {
 bool XcorrOptions::IsValid(std::string* error) const {
   if (!window.IsValid(error)) return false;
   if (!IsKnownTofRefine(refine)) return Fail(error, "xcorr: unknown refine");
-  if (!(earliest_peak >= 0.0 && earliest_peak <= 1.0)) return Fail(error, "xcorr: earliest_peak must be in [0, 1]");
-  if (!(min_quality >= -1.0 && min_quality <= 1.0)) return Fail(error, "xcorr: min_quality must be in [-1, 1]");
+  if (!(earliest_peak >= 0.0 && earliest_peak <= 1.0))
+    return Fail(error, "xcorr: earliest_peak must be in [0, 1]");
+  if (!(min_quality >= -1.0 && min_quality <= 1.0))
+    return Fail(error, "xcorr: min_quality must be in [-1, 1]");
   if (!(band_loss > 0.0 && band_loss <= 0.1)) return Fail(error, "xcorr: band_loss must be in (0, 0.1]");
   return true;
 }
@@ -48,7 +50,9 @@ XcorrTofEstimator::XcorrTofEstimator(const Signal& reference, const XcorrOptions
 
 XcorrTofEstimator::~XcorrTofEstimator() = default;
 
-TofEstimate XcorrTofEstimator::Estimate(const Signal& record) const { return EstimateDetailed(record).estimate; }
+TofEstimate XcorrTofEstimator::Estimate(const Signal& record) const {
+  return EstimateDetailed(record).estimate;
+}
 
 XcorrResult XcorrTofEstimator::EstimateDetailed(const Signal& record) const {
   XcorrResult result;
@@ -67,15 +71,16 @@ XcorrResult XcorrTofEstimator::EstimateDetailed(const Signal& record) const {
     valid = {0.0, static_cast<double>(record_samples_ - reference_samples_)};
   }
   const LagInterval lags = IntersectWindow(valid, options_.window, offset, sample_rate_hz_);
-  CorrelationPeak peak = FindCorrelationPeak(*filter_, fw, lags, options_.earliest_peak, options_.use_envelope,
-                                             options_.refine);
+  CorrelationPeak peak =
+      FindCorrelationPeak(*filter_, fw, lags, options_.earliest_peak, options_.use_envelope, options_.refine);
   result.envelope_max = peak.envelope_max;
   result.estimate.status = peak.status;
   if (peak.status == TofStatus::kNoPeak || !std::isfinite(peak.lag)) return result;
   result.peak_value = peak.value;
   result.envelope_tof_s = (peak.envelope_lag + offset) / sample_rate_hz_;
   result.estimate.tof_s = (peak.lag + offset) / sample_rate_hz_;
-  const double seg = SegmentNorm(record.samples, static_cast<long>(std::lround(peak.lag)), reference_samples_);
+  const double seg =
+      SegmentNorm(record.samples, static_cast<long>(std::lround(peak.lag)), reference_samples_);
   result.estimate.quality = (seg > 0.0) ? peak.value / (reference_norm_ * seg) : 0.0;
   if (result.estimate.status == TofStatus::kOk && result.estimate.quality < options_.min_quality)
     result.estimate.status = TofStatus::kNoPeak;

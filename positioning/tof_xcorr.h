@@ -75,13 +75,13 @@
 namespace upsim::positioning {
 
 struct XcorrOptions {
-  TofSearchWindow window;                 // TOF search interval (also the pulse-echo blanking)
+  TofSearchWindow window;  // TOF search interval (also the pulse-echo blanking)
   TofRefine refine = TofRefine::kParabolic;
-  bool use_envelope = false;              // estimate from the envelope peak (no carrier phase)
-  double earliest_peak = 0.0;             // r in (0, 1]: earliest lobe above r x highest; 0: off
-  double min_quality = -1.0;              // kNoPeak below this normalised correlation (-1: never)
-  bool allow_partial_overlap = false;     // also search lags where the reference sticks out
-  double band_loss = 1e-4;                // band truncation tolerance (step 2 above), in (0, 0.1]
+  bool use_envelope = false;           // estimate from the envelope peak (no carrier phase)
+  double earliest_peak = 0.0;          // r in (0, 1]: earliest lobe above r x highest; 0: off
+  double min_quality = -1.0;           // kNoPeak below this normalised correlation (-1: never)
+  bool allow_partial_overlap = false;  // also search lags where the reference sticks out
+  double band_loss = 1e-4;             // band truncation tolerance (step 2 above), in (0, 0.1]
   bool IsValid(std::string* error) const;
 };
 

@@ -21,7 +21,8 @@ TEST_CASE("CRLB of a 35-45 kHz 5 ms chirp at 2E/N0 = 5000: 56 ns carrier, 0.78 u
   CHECK(c.two_e_over_n0 == Approx(5000.0).epsilon(1e-12));
   // Closed form: beta^2 = f_c^2 + B^2 / 12, beta_env = B / sqrt(12).
   const double beta = std::sqrt(40e3 * 40e3 + 10e3 * 10e3 / 12.0), beta_env = 10e3 / std::sqrt(12.0);
-  const double carrier = 1.0 / (kTwoPi * beta * std::sqrt(5000.0)), envelope = 1.0 / (kTwoPi * beta_env * std::sqrt(5000.0));
+  const double carrier = 1.0 / (kTwoPi * beta * std::sqrt(5000.0)),
+               envelope = 1.0 / (kTwoPi * beta_env * std::sqrt(5000.0));
   CHECK(carrier == Approx(56.1e-9).epsilon(0.002));
   CHECK(envelope == Approx(0.78e-6).epsilon(0.002));
   CHECK(c.carrier_tof_s == Approx(carrier).epsilon(0.002));

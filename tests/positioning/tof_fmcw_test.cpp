@@ -45,8 +45,8 @@ TEST_CASE("plain FMCW loses resolution below 1/B, the modified scheme (t0 = 1/B)
     const TofEstimate ea = a.Estimate(rec), eb = b.Estimate(rec);
     REQUIRE(ea.status == TofStatus::kOk);
     REQUIRE(eb.status == TofStatus::kOk);
-    std::printf("fmcw delta_t %.3f ms: plain %.4f ms (err %+6.1f us), modified %.4f ms (err %+6.1f us)\n", dt * 1e3,
-                ea.tof_s * 1e3, (ea.tof_s - dt) * 1e6, eb.tof_s * 1e3, (eb.tof_s - dt) * 1e6);
+    std::printf("fmcw delta_t %.3f ms: plain %.4f ms (err %+6.1f us), modified %.4f ms (err %+6.1f us)\n",
+                dt * 1e3, ea.tof_s * 1e3, (ea.tof_s - dt) * 1e6, eb.tof_s * 1e3, (eb.tof_s - dt) * 1e6);
     worst_plain = std::max(worst_plain, std::abs(ea.tof_s - dt));
     worst_plain_rel = std::max(worst_plain_rel, std::abs(ea.tof_s - dt) / dt);
     worst_mod = std::max(worst_mod, std::abs(eb.tof_s - dt));
@@ -65,7 +65,8 @@ TEST_CASE("fmcw reports delays beyond T/2 as out of range") {
   for (double dt : {0.6e-3, 1.0e-3}) {
     const TofEstimate e = a.Estimate(Signal{kFs, 0.0, Delay(ref.samples, dt * kFs, kRecord)});
     CHECK(e.status == TofStatus::kOk);
-    CHECK(std::abs(e.tof_s - dt) < 30e-6);  // single-period DFT + parabola: tens of us (Laureti's Fig. 5: 50-130 us)
+    CHECK(std::abs(e.tof_s - dt) <
+          30e-6);  // single-period DFT + parabola: tens of us (Laureti's Fig. 5: 50-130 us)
   }
   for (double dt : {2.2e-3, 2.6e-3, 3.0e-3}) {
     const TofEstimate e = a.Estimate(Signal{kFs, 0.0, Delay(ref.samples, dt * kFs, kRecord)});

@@ -73,7 +73,8 @@ TEST_CASE("phase_mvs in white noise: no cycle slips and sub-microsecond error at
   }
   const double rmse = std::sqrt(s2 / trials);
   std::printf("phase_mvs SNR 0 dB (2E/N0 %.0f): CRLB %.1f ns, RMSE %.1f ns (x%.2f), worst %.1f ns\n",
-              crlb.two_e_over_n0, crlb.carrier_tof_s * 1e9, rmse * 1e9, rmse / crlb.carrier_tof_s, worst * 1e9);
+              crlb.two_e_over_n0, crlb.carrier_tof_s * 1e9, rmse * 1e9, rmse / crlb.carrier_tof_s,
+              worst * 1e9);
   CHECK(not_ok == 0);
   CHECK(worst < 0.5 / 36e3);  // never a slip to a neighbouring carrier cycle
   CHECK(rmse < 2.0 * crlb.carrier_tof_s);

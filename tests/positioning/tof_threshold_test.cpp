@@ -91,7 +91,8 @@ TEST_CASE("threshold refuses bad options and answers bad records with a status")
   b = o;
   b.detector = static_cast<ThresholdDetector>(5);
   CHECK_FALSE(b.IsValid(&err));
-  CHECK_FALSE(ThresholdTofEstimator::IsValidSetup(ref, o, 500, kFs, &err));  // record shorter than the reference
+  CHECK_FALSE(
+      ThresholdTofEstimator::IsValidSetup(ref, o, 500, kFs, &err));  // record shorter than the reference
   ThresholdDetector d;
   CHECK(ParseThresholdDetector("envelope", &d));
   CHECK_FALSE(ParseThresholdDetector("hilbert", &d));

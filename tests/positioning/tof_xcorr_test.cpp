@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <thread>
 
-#include "positioning/crlb.h"
 #include "engine/core/errors.h"
+#include "positioning/crlb.h"
 #include "tof_test_util.h"
 
 using namespace upsim;
@@ -44,7 +44,7 @@ TEST_CASE("xcorr is exact on a noise-free fractional delay, every refinement") {
       const TofEstimate e = est.Estimate(rec);
       INFO("refine " << TofRefineName(refine) << " envelope " << env);
       REQUIRE(e.status == TofStatus::kOk);
-      const double tol = refine == TofRefine::kNone ? 0.5 / kFs
+      const double tol = refine == TofRefine::kNone        ? 0.5 / kFs
                          : refine == TofRefine::kParabolic ? (env ? 20e-9 : 2e-9)
                                                            : 1e-11;
       CHECK(std::abs(e.tof_s - tof) <= tol);
@@ -82,10 +82,11 @@ TEST_CASE("xcorr + parabolic reaches the carrier CRLB at record SNR 0 and 10 dB"
     }
     const double rmse_p = std::sqrt(sum2_p / trials), bias_p = sum_p / trials;
     const double rmse_b = std::sqrt(sum2_b / trials), bias_b = sum_b / trials;
-    std::printf("xcorr SNR %4.1f dB (2E/N0 %.0f): CRLB %.2f ns; parabolic RMSE %.2f ns (x%.3f) bias %.3f ns; "
-                "band_limited RMSE %.2f ns (x%.3f) bias %.3f ns\n",
-                snr_db, crlb.two_e_over_n0, crlb.carrier_tof_s * 1e9, rmse_p * 1e9, rmse_p / crlb.carrier_tof_s,
-                bias_p * 1e9, rmse_b * 1e9, rmse_b / crlb.carrier_tof_s, bias_b * 1e9);
+    std::printf(
+        "xcorr SNR %4.1f dB (2E/N0 %.0f): CRLB %.2f ns; parabolic RMSE %.2f ns (x%.3f) bias %.3f ns; "
+        "band_limited RMSE %.2f ns (x%.3f) bias %.3f ns\n",
+        snr_db, crlb.two_e_over_n0, crlb.carrier_tof_s * 1e9, rmse_p * 1e9, rmse_p / crlb.carrier_tof_s,
+        bias_p * 1e9, rmse_b * 1e9, rmse_b / crlb.carrier_tof_s, bias_b * 1e9);
     CHECK(bad == 0);
     CHECK(rmse_p <= 1.3 * crlb.carrier_tof_s);
     CHECK(std::abs(bias_p) < crlb.carrier_tof_s / 10);
@@ -108,7 +109,7 @@ TEST_CASE("earliest peak picks the direct path under a 1.5x stronger echo") {
   const TofEstimate a = XcorrTofEstimator(ref, o, kRecord, kFs).Estimate(rec);
   REQUIRE(a.status == TofStatus::kOk);
   CHECK(std::abs(a.tof_s - direct) < 0.2e-6);  // the direct path, well within a carrier cycle (25 us)
-  o.earliest_peak = 0.0;  // the highest peak: the echo
+  o.earliest_peak = 0.0;                       // the highest peak: the echo
   const TofEstimate b = XcorrTofEstimator(ref, o, kRecord, kFs).Estimate(rec);
   CHECK(std::abs(b.tof_s - echo) < 0.2e-6);
   o.earliest_peak = 0.8;  // a ratio above the direct path's 1/1.5 = 0.667 keeps the echo
@@ -162,7 +163,8 @@ TEST_CASE("xcorr answers bad records with a status and refuses bad configuration
   CHECK_FALSE(XcorrTofEstimator::IsValidSetup(ref, o, static_cast<int>(ref.samples.size()) - 1, kFs, &err));
   CHECK_FALSE(XcorrTofEstimator::IsValidSetup(ref, o, kRecord, 2 * kFs, &err));
   CHECK_FALSE(XcorrTofEstimator::IsValidSetup(Signal{kFs, 0, {}}, o, kRecord, kFs, &err));
-  CHECK_FALSE(XcorrTofEstimator::IsValidSetup(Signal{kFs, 0, std::vector<double>(10, 0.0)}, o, kRecord, kFs, &err));
+  CHECK_FALSE(
+      XcorrTofEstimator::IsValidSetup(Signal{kFs, 0, std::vector<double>(10, 0.0)}, o, kRecord, kFs, &err));
   XcorrOptions b = o;
   b.earliest_peak = 1.5;
   CHECK_FALSE(b.IsValid(&err));
@@ -190,8 +192,12 @@ TEST_CASE("xcorr gives the same answers from several threads") {
   }
   std::vector<double> serial, a(8), b(8);
   for (const Signal& r : recs) serial.push_back(est.Estimate(r).tof_s);
-  std::thread t1([&] { for (int i = 0; i < 8; ++i) a[i] = est.Estimate(recs[i]).tof_s; });
-  std::thread t2([&] { for (int i = 7; i >= 0; --i) b[i] = est.Estimate(recs[i]).tof_s; });
+  std::thread t1([&] {
+    for (int i = 0; i < 8; ++i) a[i] = est.Estimate(recs[i]).tof_s;
+  });
+  std::thread t2([&] {
+    for (int i = 7; i >= 0; --i) b[i] = est.Estimate(recs[i]).tof_s;
+  });
   t1.join();
   t2.join();
   CHECK(a == serial);
@@ -199,7 +205,7 @@ TEST_CASE("xcorr gives the same answers from several threads") {
 }
 
 TEST_CASE("xcorr with allow_partial_overlap finds an arrival that runs past the record end") {
-  const Signal ref = Reference();  // 5000 samples
+  const Signal ref = Reference();              // 5000 samples
   const double tof = 6.0003e-3 - ref.start_s;  // reference sample 0 at record sample 6000.3
   const Signal rec{kFs, 0.0, Arrival(ref, tof, 1.0, 0.0)};
   XcorrOptions o;

@@ -6,10 +6,10 @@
 // 1 ms raised-cosine edges, i.e. a few kHz around 40 kHz as after a transducer), white noise at
 // record SNR 0 dB; phase_mvs on Saad's FHSS (16 hops x 2.2 ms, 28-35 kHz) at 117.5 kHz with 401
 // candidates; fmcw on three 5 ms periods of the chirp; template_xcorr on 5 ms pulse and echo.
-#include <ctime>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -59,8 +59,8 @@ std::vector<double> Chirp(double f1, double f2, double dur, double fs, double ed
 }
 
 // Integer-sample placement plus noise (the bench measures speed, not accuracy).
-std::vector<Signal> Records(const std::vector<double>& s, double fs, int n, double start, double delay_s, double snr_db,
-                            int count) {
+std::vector<Signal> Records(const std::vector<double>& s, double fs, int n, double start, double delay_s,
+                            double snr_db, int count) {
   std::vector<Signal> out;
   double es = 0.0;
   for (double v : s) es += v * v;
@@ -126,7 +126,8 @@ int main() {
     }
     const TofEstimator* e = keep.back().get();
     volatile double sink = 0.0;
-    const double sec = SecondsPerCall([&](int i) { sink = sink + e->Estimate(records[i % records.size()]).tof_s; });
+    const double sec =
+        SecondsPerCall([&](int i) { sink = sink + e->Estimate(records[i % records.size()]).tof_s; });
     return {sec, e};
   };
 
@@ -152,8 +153,10 @@ int main() {
     // inverse (the analytic envelope).
     const int nl = NextFastFftSize(n);
     const double naive = FftSeconds({nl}, {nl, nl / 2 + 1});
-    std::printf("%-44s %9s     FFTW alone %7.1f us (r2c %d + c2r + c2c %d): the transforms a full-rate envelope needs\n",
-                "  (for comparison)", "", naive * 1e6, nl, nl);
+    std::printf(
+        "%-44s %9s     FFTW alone %7.1f us (r2c %d + c2r + c2c %d): the transforms a full-rate envelope "
+        "needs\n",
+        "  (for comparison)", "", naive * 1e6, nl, nl);
   }
   {
     spec.type = "threshold";
