@@ -29,6 +29,12 @@
 // which segment is the longer; delta_t >= T/2 is reported as kOutOfRange (with the folded value
 // in tof_s). The magnitude searched in step 4 is that of the real mix.
 //
+// Accuracy (tests, Laureti's 37.5-42.5 kHz, T = 4 ms, 500 kHz, zero-pad 8, no noise): the
+// single-period DFT with a parabola is biased by the interference of the two beat tones and of
+// the real mix's image, tens of microseconds (Laureti's Fig. 5 shows 50-130 us without the
+// parabola); below 1/B the standard scheme collapses to DC (errors as large as the delay), the
+// modified scheme with t0 = 1/B stays within 25 us. Near delta_t = T/2 the two tones are equally
+// long and the out-of-range decision is a coin toss.
 // quality: the peak magnitude over the RMS magnitude of the searched band [0, B].
 #pragma once
 

@@ -24,7 +24,13 @@
 //      carrier period of the truth every candidate gives the same consistent residual; one
 //      carrier period away the hops disagree (their periods differ) and V is large.
 // With window_samples = 0 this is the plain phase-shift refinement of the coarse estimate
-// (which cannot correct a coarse error beyond half a carrier period).
+// (which cannot correct a coarse error beyond half a carrier period). Candidates whose hop
+// windows leave the record are dropped (kOutOfRange when none is left). Eq. 13 is Saad's plain
+// mean (no weighting by hop energy or coherence).
+// Measured (tests): corrects coarse errors of +-1 and 2 carrier periods exactly; RMSE 1.00 x the
+// carrier CRLB at record SNR 0 dB on the 16-hop FHSS at 117.5 kHz (300 trials, no slips).
+// Cost: ~7 x the FFTW time of the coarse stage's transforms (16 x 401 atan2 dominate), about
+// 3500-5000 estimates/s on one core (tools/bench/tof_bench.cpp).
 //
 // quality: the hop coherence |mean_m exp(j w_m (dtau_m - dtau))| of the winning candidate, in
 // [0, 1] (1: all hops agree). Status kAmbiguous (with the estimate) when it is below
