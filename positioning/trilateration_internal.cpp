@@ -146,9 +146,9 @@ void LeanSolverOptions(int max_iterations, TrilaterationLinearSolver solver, cer
   o->num_threads = 1;
   o->logging_type = ceres::SILENT;
   o->minimizer_progress_to_stdout = false;
-  o->function_tolerance = 1e-10;
-  o->gradient_tolerance = 1e-14;
-  o->parameter_tolerance = 1e-8;
+  o->function_tolerance = 1e-14;
+  o->gradient_tolerance = 1e-12;
+  o->parameter_tolerance = 1e-10;
 }
 
 }  // namespace upsim::positioning::internal

@@ -237,6 +237,25 @@ TEST_CASE("Trilaterate: a +0.5 m outlier moves Huber and Cauchy less than plain 
                   << " m");
     CHECK(e_huber < e_plain);
     CHECK(e_cauchy < e_plain);
+    // Each solution is a stationary point of its own cost: sum_i rho'(e_i^2) e_i u_i = 0, with rho' = 1
+    // (plain), min(1, a / |e|) (Huber), 1 / (1 + e^2 / a^2) (Cauchy); a = 5 mm.
+    auto gradient = [&](const Vec3& p, int kind) {
+      Vec3 g = Vec3::Zero();
+      for (std::size_t i = 0; i < six.size(); ++i) {
+        const Vec3 d = p - six[i];
+        const double e = d.norm() - r[i];
+        const double a = 0.005;
+        const double w = kind == 0   ? 1.0
+                         : kind == 1 ? std::min(1.0, a / std::abs(e))
+                                     : 1.0 / (1.0 + e * e / (a * a));
+        g += w * e * d.normalized();
+      }
+      return g.norm();
+    };
+    // Threshold 1e-7 m: a point within ~0.1 um of the optimum, four orders below the range noise.
+    CHECK(gradient(plain.position_m, 0) < 1e-7);
+    CHECK(gradient(huber.position_m, 1) < 1e-7);
+    CHECK(gradient(cauchy.position_m, 2) < 1e-7);
   }
 }
 
