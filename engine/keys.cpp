@@ -534,8 +534,8 @@ const std::vector<std::string>& SceneRules() {
       "A transmitter and a receiver at fixed positions are at least 1 mm apart (kMinTransducerSeparationM).",
       "`facing` and `normal` are not zero vectors.",
       "A transducer name is `ideal` or a file data/transducers/<name>.txt (the data folder is a parameter "
-      "of the loader). A file may state `center_frequency_hz`, `bandwidth_hz` (-3 dB) and "
-      "`upper_frequency_hz` on lines `name: value` or `# name = value`; its centre frequency (the "
+      "of the loader). A file states `center_frequency_hz` and `bandwidth_hz` (-3 dB; resonant parts) or "
+      "`high_hz` (wideband parts) on lines `key value`; its centre frequency (the "
       "resonance its band model must represent) enters the sample-rate rule, its band edges do not (a "
       "linear band model adds no frequency to the emission).",
       "Without `access:` every transmitter names a waveform that exists under `waveforms:`; with `access:` "

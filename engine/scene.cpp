@@ -430,7 +430,9 @@ std::map<std::string, TransducerInfo> ScanTransducers(const std::string& data_di
   std::error_code ec;
   const fs::path dir = fs::path(data_dir) / "transducers";
   if (!fs::is_directory(dir, ec)) return out;
-  static const std::regex kLine(R"(^\s*#?\s*([A-Za-z_0-9]+)\s*[:=]\s*([-+0-9.eE]+)\s*(#.*)?$)");
+  // data/transducers/*.txt lines are `key value` (acoustics/transducer.h); `key: value` and
+  // `key = value` are read too. Comment lines (#) are skipped.
+  static const std::regex kLine(R"(^\s*([A-Za-z_][A-Za-z_0-9]*)\s*(?:[:=]\s*|\s+)([-+0-9.eE]+)\s*(#.*)?$)");
   for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
     if (!e.is_regular_file(ec) || e.path().extension() != ".txt") continue;
     TransducerInfo info;
@@ -447,7 +449,8 @@ std::map<std::string, TransducerInfo> ScanTransducers(const std::string& data_di
       const std::string key = m[1].str();
       if (key == "center_frequency_hz" || key == "centre_frequency_hz") center = v;
       else if (key == "bandwidth_hz" || key == "bandwidth_3db_hz") bandwidth = v;
-      else if (key == "upper_frequency_hz" || key == "f_high_hz" || key == "max_frequency_hz") upper = v;
+      else if (key == "upper_frequency_hz" || key == "high_hz" || key == "f_high_hz" || key == "max_frequency_hz")
+        upper = v;
     }
     info.center_frequency_hz = center;
     info.upper_frequency_hz = upper > 0 ? upper : (center > 0 ? center + bandwidth / 2 : 0);

@@ -713,3 +713,25 @@ TEST_CASE("a Saad-like FHSS scene with a sweep validates at every point", "[scen
   CHECK(s.sweep.mode == SweepMode::kGrid);
   CHECK(s.sweep.keys == std::vector<std::string>{"noise.snr_db", "room.reflection"});
 }
+
+TEST_CASE("the shipped transducer files are known, with what they state", "[scene]") {
+  Diagnostics d;
+  SceneDocument doc;
+  Scene s;
+  ParseOptions options;
+  options.data_dir = std::string(UPSIM_SOURCE_DIR) + "/data";
+  REQUIRE(ReadSceneText("inline.yaml", Replace(19, "  - {id: R1, position_m: [2.5, 3, 1.2], transducer: spm0204}",
+                                               Replace(15, "  - {id: T1, position_m: [1, 1, 3.9], transducer: ma40s4s, "
+                                                           "waveform: base}")),
+                        &doc, &d));
+  INFO(d.Format());
+  REQUIRE(ParseScene(doc, &s, &d, options));
+  for (const char* name : {"ideal", "ma40s4s", "pvdf60", "prowave_wide", "spm0204"}) {
+    INFO(name);
+    CHECK(s.transducers.count(name) == 1);
+  }
+  CHECK(s.transducers.at("ma40s4s").center_frequency_hz == 40000);
+  CHECK(s.transducers.at("pvdf60").center_frequency_hz == 60000);
+  CHECK(s.transducers.at("spm0204").center_frequency_hz == 0);  // wideband: no resonance
+  CHECK(s.transducers.at("spm0204").upper_frequency_hz == 70000);
+}
