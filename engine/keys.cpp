@@ -189,8 +189,8 @@ std::vector<KeySpec> BuildTable() {
   add(Row("waveforms.*.duration_s", KeyType::kNumber).Unit("s").Range(Positive()).Required().When(kSweeps)
           .Meaning("Sweep length: the chirp; one period of fmcw; the base chirp of orthogonal_chirp (whose "
                    "members last n_members times as long)."));
-  add(Row("waveforms.*.law", KeyType::kEnum).Choices({"linear", "exponential"}).Default("linear")
-          .When({"chirp", "fmcw"}).Meaning("Sweep law of the instantaneous frequency."));
+  add(Row("waveforms.*.law", KeyType::kEnum).Choices({"linear", "exponential", "hyperbolic"}).Default("linear")
+          .When({"chirp", "fmcw"}).Meaning("Sweep law of the instantaneous frequency (waveforms/waveform.h gives each law's formula)."));
   add(Row("waveforms.*.n_periods", KeyType::kInteger).Range(AtLeast(2)).Default("2").When({"fmcw"})
           .Meaning("Periods of the chirp, without gaps (Laureti 3.3)."));
   add(Row("waveforms.*.n_members", KeyType::kInteger).Range(AtLeast(1)).Required().When({"orthogonal_chirp"})

@@ -28,7 +28,9 @@ wf::ChirpSpec ToChirp(const WaveformSpec& w) {
   c.amplitude = w.amplitude;
   c.taper = ToTaper(w.taper);
   c.tukey_ratio = w.taper_ratio;
-  c.sweep_law = w.law == SweepLaw::kExponential ? wf::SweepLaw::kExponential : wf::SweepLaw::kLinear;
+  c.sweep_law = w.law == SweepLaw::kExponential  ? wf::SweepLaw::kExponential
+                : w.law == SweepLaw::kHyperbolic ? wf::SweepLaw::kHyperbolic
+                                                 : wf::SweepLaw::kLinear;
   return c;
 }
 

@@ -1,5 +1,7 @@
 #include "engine/scene.h"
 
+#include "acoustics/medium.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -574,7 +576,7 @@ class Parser {
     md.air_absorption = static_cast<AirAbsorption>(r_.Enum(m, p, p, "air_absorption"));
     md.resolved_speed_of_sound_m_s = md.speed_of_sound_m_s
                                          ? *md.speed_of_sound_m_s
-                                         : CramerSpeedOfSound(md.temperature_c, md.relative_humidity_pct, md.pressure_kpa);
+                                         : acoustics::SpeedOfSoundCramer(md.temperature_c, md.relative_humidity_pct, md.pressure_kpa);
   }
 
   void ReadRoom(const YAML::Node& m) {
@@ -1407,21 +1409,6 @@ int Scene::ReceiverIndex(const std::string& id) const {
   return -1;
 }
 
-double CramerSpeedOfSound(double temperature_c, double relative_humidity_pct, double pressure_kpa) {
-  const double t = temperature_c;
-  const double T = t + 273.15;
-  const double p = pressure_kpa * 1000.0;
-  const double h = relative_humidity_pct / 100.0;
-  const double xc = 0.000314;
-  const double f = 1.00062 + 3.14e-8 * p + 5.6e-7 * t * t;
-  const double psv = std::exp(1.2811805e-5 * T * T - 1.9509874e-2 * T + 34.04926034 - 6.3536311e3 / T);
-  const double xw = h * f * psv / p;
-  const double a[16] = {331.5024, 0.603055,  -0.000528, 51.471935, 0.1495874, -0.000782, -1.82e-7,  3.73e-8,
-                        -2.93e-10, -85.20931, -0.228525, 5.91e-5,   -2.835149, -2.15e-13, 29.179762, 0.000486};
-  return a[0] + a[1] * t + a[2] * t * t + (a[3] + a[4] * t + a[5] * t * t) * xw + (a[6] + a[7] * t + a[8] * t * t) * p +
-         (a[9] + a[10] * t + a[11] * t * t) * xc + a[12] * xw * xw + a[13] * p * p + a[14] * xc * xc +
-         a[15] * xw * p * xc;
-}
 
 bool ReadSceneText(const std::string& path, const std::string& text, SceneDocument* doc, Diagnostics* diags) {
   doc->path = path;

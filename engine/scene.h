@@ -139,7 +139,7 @@ struct ReflectorSpec {  // pulse-echo target (Laureti, Pullano)
 
 enum class WaveformType { kChirp, kFmcw, kToneBurst, kOrthogonalChirp, kFhss, kSamples };
 enum class Taper { kNone, kTukey, kHann };
-enum class SweepLaw { kLinear, kExponential };
+enum class SweepLaw { kLinear, kExponential, kHyperbolic };  // in the order of the key table's choices
 
 // One entry of `waveforms:`. Only the fields of its type are meaningful (the others keep these
 // initial values).
@@ -348,7 +348,5 @@ inline constexpr double kMinWallDistanceM = 0.001;          // transducers, refl
 inline constexpr double kMinTransducerSeparationM = 0.001;  // transmitter-receiver distance
 inline constexpr double kDefaultDurationMarginS = 0.001;    // added to the default duration_s
 
-// Cramer (1993) speed of sound (m/s), for the checks; CO2 mole fraction 314 ppm.
-double CramerSpeedOfSound(double temperature_c, double relative_humidity_pct, double pressure_kpa);
 
 }  // namespace upsim::engine

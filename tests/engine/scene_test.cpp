@@ -4,6 +4,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "acoustics/medium.h"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -177,8 +179,8 @@ TEST_CASE("a valid scene parses, with every omitted key at the table's default",
 
 TEST_CASE("Cramer's speed of sound and the default duration", "[scene]") {
   // physics.md: 20 C dry 343.37 m/s; 20 C 50 % 343.99 m/s (101.325 kPa).
-  CHECK(CramerSpeedOfSound(20, 0, 101.325) == Approx(343.37).margin(0.01));
-  CHECK(CramerSpeedOfSound(20, 50, 101.325) == Approx(343.99).margin(0.01));
+  CHECK(acoustics::SpeedOfSoundCramer(20, 0, 101.325) == Approx(343.37).margin(0.01));
+  CHECK(acoustics::SpeedOfSoundCramer(20, 50, 101.325) == Approx(343.99).margin(0.01));
   const Result r = Parse(Replace(4, ""), "default_duration");
   INFO(r.Text());
   REQUIRE(r.ok);
@@ -673,7 +675,7 @@ TEST_CASE("a Pullano-like pulse-echo scene: tone burst, PVDF band, feedthrough, 
   CHECK(s.ReceiverIndex("RX") == 0);
   CHECK(s.ReceiverIndex("nope") == -1);
   // Default duration: burst + max(diagonal / c, feedthrough delay) + 5 jitter + 1 ms.
-  const double c = CramerSpeedOfSound(22, 40, 101.325);
+  const double c = acoustics::SpeedOfSoundCramer(22, 40, 101.325);
   CHECK(s.medium.resolved_speed_of_sound_m_s == c);
   CHECK(s.duration_s == Approx(10.0 / 60000 + std::sqrt(12.0) / c + 5e-7 + 0.001).epsilon(1e-12));
   // The 60 kHz PVDF resonance needs at least 120 kHz.
