@@ -50,6 +50,13 @@ execute_process(COMMAND git rev-parse --short=12 HEAD
 if(NOT UPSIM_GIT_COMMIT)
   set(UPSIM_GIT_COMMIT "unknown")
 endif()
+# Re-run the configure step when HEAD moves, so the stamped commit is never stale.
+execute_process(COMMAND git rev-parse --absolute-git-dir
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+  OUTPUT_VARIABLE UPSIM_GIT_DIR OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(UPSIM_GIT_DIR AND EXISTS "${UPSIM_GIT_DIR}/logs/HEAD")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${UPSIM_GIT_DIR}/logs/HEAD")
+endif()
 
 # Helper: a module library from every .cpp in a folder (not recursive).
 function(upsim_module name dir)

@@ -1,6 +1,8 @@
 upsim_module(upsim_engine ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(upsim_engine PUBLIC upsim_waveforms upsim_acoustics upsim_positioning
   yaml-cpp hdf5::hdf5 OpenMP::OpenMP_CXX)
-target_compile_definitions(upsim_engine PRIVATE
-  UPSIM_VERSION="${PROJECT_VERSION}" UPSIM_GIT_COMMIT="${UPSIM_GIT_COMMIT}"
-  UPSIM_SOURCE_DIR="${UPSIM_SOURCE_DIR}")
+target_compile_definitions(upsim_engine PRIVATE UPSIM_SOURCE_DIR="${UPSIM_SOURCE_DIR}")
+# The version and commit stamped into every record: on record.cpp only, so that a new commit
+# (which re-runs the configure step, see the top-level CMakeLists.txt) recompiles one file.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/record.cpp PROPERTIES COMPILE_DEFINITIONS
+  "UPSIM_VERSION=\"${PROJECT_VERSION}\";UPSIM_GIT_COMMIT=\"${UPSIM_GIT_COMMIT}\"")
