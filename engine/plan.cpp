@@ -3,7 +3,9 @@
 #include <cmath>
 #include <map>
 
+#include "engine/core/errors.h"
 #include "engine/core/fft.h"
+#include "engine/hdf5.h"
 #include "waveforms/access.h"
 #include "waveforms/samples.h"
 
@@ -80,10 +82,16 @@ bool ToModuleWaveform(const Scene& scene, const WaveformSpec& w, wf::WaveformSpe
       s.source = w.resolved_file;
       std::string error;
       if (!w.dataset.empty()) {
-        scene.ReportError(base + ".dataset", "HDF5 sample files are not supported yet: use a text file", diags);
-        return false;
-      }
-      if (!wf::ReadSamplesText(w.resolved_file, &s.samples, &error)) {
+        // An HDF5 dataset of any numeric type and shape, read in row-major order.
+        try {
+          const hdf5::File file = hdf5::File::Open(w.resolved_file);
+          s.samples = file.Root().ReadDoubles(w.dataset).data;
+          s.source = w.resolved_file + ":" + w.dataset;
+        } catch (const std::exception& e) {
+          scene.ReportError(base + ".dataset", e.what(), diags);
+          return false;
+        }
+      } else if (!wf::ReadSamplesText(w.resolved_file, &s.samples, &error)) {
         scene.ReportError(base + ".file", error, diags);
         return false;
       }
@@ -292,22 +300,16 @@ bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* 
       // Options that come from the transmitter's waveform.
       if (s.type == EstimatorType::kPhaseMvs) {
         const auto* fhss = std::get_if<wf::FhssSpec>(&tp.spec);
-        if (!fhss) {
-          scene.ReportError(key + ".type", "phase_mvs needs an fhss waveform; transmitter " + tp.id + " emits " +
-                                               wf::TypeName(tp.spec), diags);
-          continue;
-        }
+        // ParseScene refuses phase_mvs on other waveform types (scene.cpp).
+        if (!fhss) throw UpsimError("BuildPointPlan: phase_mvs on a " + wf::TypeName(tp.spec) + " emission");
         spec.phase_mvs.hops.clear();
         for (const auto& h : wf::HopSchedule(*fhss))
           spec.phase_mvs.hops.push_back(positioning::PhaseHop{h.start_s, h.duration_s, h.frequency_hz});
       }
       if (s.type == EstimatorType::kFmcw) {
         const auto* fmcw = std::get_if<wf::FmcwSpec>(&tp.spec);
-        if (!fmcw) {
-          scene.ReportError(key + ".type", "fmcw needs a periodic (fmcw) waveform; transmitter " + tp.id +
-                                               " emits " + wf::TypeName(tp.spec), diags);
-          continue;
-        }
+        // ParseScene refuses fmcw on other waveform types (scene.cpp).
+        if (!fmcw) throw UpsimError("BuildPointPlan: fmcw on a " + wf::TypeName(tp.spec) + " emission");
         spec.fmcw.f_start_hz = fmcw->chirp.f_start_hz;
         spec.fmcw.f_stop_hz = fmcw->chirp.f_stop_hz;
         spec.fmcw.period_s = fmcw->chirp.duration_s;

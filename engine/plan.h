@@ -13,7 +13,7 @@
 //     receiver's band models (`reference: filtered`; with several receivers of different models,
 //     the first receiver's model is used).
 //   * phase_mvs takes its hops from the transmitter's FHSS waveform; fmcw its period and band
-//     from the transmitter's fmcw waveform: either on another waveform type is refused.
+//     from the transmitter's fmcw waveform (ParseScene refuses either on another waveform type).
 //   * template_xcorr's template record is the noise-free record of trial 0 of the point, and its
 //     template TOF the true direct-path TOF there (a calibration at a known distance).
 #pragma once

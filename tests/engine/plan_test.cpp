@@ -1,0 +1,146 @@
+// Module-level rules reported at scene keys (engine/plan.cpp), through `upsim validate` and
+// `upsim waveform`: what the key table cannot see (cross-field rules of the waveforms and of the
+// estimators) must still come back as file:line: key = value: rule, all at once, exit 2.
+#include "engine/plan.h"
+
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "engine/commands.h"
+#include "engine/hdf5.h"
+
+using namespace upsim;
+using namespace upsim::engine;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string Dir() {
+  const fs::path d = fs::temp_directory_path() / ("upsim_plan_test_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d.string();
+}
+
+std::string Write(const std::string& name, const std::string& text) {
+  const std::string path = Dir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+// A valid scene with the given waveforms: and estimators: blocks (transmitter T1 emits `w`).
+std::string SceneText(const std::string& waveforms, const std::string& estimators, int fs = 500000) {
+  return "upsim: 1\nname: plan\nsample_rate_hz: " + std::to_string(fs) +
+         "\nduration_s: 0.03\nroom: {size_m: [4, 4, 3]}\npropagation: {model: direct}\n"
+         "transmitters:\n  - {id: T1, position_m: [1, 1, 1], transducer: ideal, waveform: w}\n"
+         "receivers:\n  - {id: R1, position_m: [2, 2, 1], transducer: ideal}\n"
+         "waveforms:\n" + waveforms + "estimators:\n" + estimators + "trials: 2\n";
+}
+
+const std::string kXcorr = "  - {name: cc, type: xcorr}\n";
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+Result Validate(const std::string& path) {
+  std::ostringstream out, err;
+  const int code = CmdValidate(path, out, err);
+  return {code, out.str(), err.str()};
+}
+
+}  // namespace
+
+TEST_CASE("A valid scene with every waveform type plans", "[plan]") {
+  const std::string waveforms =
+      "  w: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005, law: hyperbolic}\n"
+      "  f: {type: fmcw, f_start_hz: 37500, f_stop_hz: 42500, duration_s: 0.004, n_periods: 2}\n"
+      "  t: {type: tone_burst, frequency_hz: 60000, n_cycles: 10, taper: hann}\n"
+      "  o: {type: orthogonal_chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005, n_members: 3, member: 2}\n"
+      "  h: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 16, n_hops: 16, hop_duration_s: 0.0022}\n";
+  const Result r = Validate(Write("ok.yaml", SceneText(waveforms, kXcorr)));
+  INFO(r.err);
+  CHECK(r.code == 0);
+}
+
+TEST_CASE("Bad waveform parameters are refused at their key with file and line", "[plan]") {
+  // Line numbers: `waveforms:` is line 11 of the generated scene, its entries follow.
+  const std::string waveforms =
+      "  w: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}\n"
+      "  o: {type: orthogonal_chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005, n_members: 3, member: 3}\n"
+      "  h: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 4, n_hops: 3, hop_duration_s: 0.001, pattern: [0, 7, 1]}\n";
+  const std::string path = Write("bad_waveforms.yaml", SceneText(waveforms, kXcorr));
+  const Result r = Validate(path);
+  CHECK(r.code == 2);
+  INFO(r.err);
+  CHECK(r.err.find(path + ":13: waveforms.o.member = 3:") != std::string::npos);
+  CHECK(r.err.find(path + ":14: waveforms.h.pattern") != std::string::npos);
+  CHECK(r.err.find("slot") != std::string::npos);
+}
+
+TEST_CASE("A chirp above the Nyquist frequency is refused", "[plan]") {
+  const std::string path = Write(
+      "nyquist.yaml", SceneText("  w: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}\n", kXcorr, 80000));
+  const Result r = Validate(path);
+  CHECK(r.code == 2);
+  INFO(r.err);
+  CHECK(r.err.find(path + ":") != std::string::npos);
+  CHECK(r.err.find("sample_rate_hz") != std::string::npos);
+}
+
+TEST_CASE("Estimators that do not fit the waveform are refused", "[plan]") {
+  const std::string chirp = "  w: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}\n";
+  const std::string path = Write("mismatch.yaml", SceneText(chirp,
+                                                        "  - {name: pm, type: phase_mvs, window_samples: 400}\n"
+                                                        "  - {name: fm, type: fmcw}\n"
+                                                        "  - {name: big, type: xcorr}\n"));
+  const Result r = Validate(path);
+  CHECK(r.code == 2);
+  INFO(r.err);
+  CHECK(r.err.find(path + ":14: estimators[0].type") != std::string::npos);
+  CHECK(r.err.find("phase_mvs needs frequency-hopping emissions") != std::string::npos);
+  CHECK(r.err.find(path + ":15: estimators[1].type") != std::string::npos);
+  CHECK(r.err.find("fmcw needs periodic emissions") != std::string::npos);
+  CHECK(r.err.find("estimators[2]") == std::string::npos);  // the good one is not blamed
+}
+
+TEST_CASE("phase_mvs with a window larger than the record is refused", "[plan]") {
+  const std::string fhss =
+      "  w: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 16, n_hops: 16, hop_duration_s: 0.0022}\n";
+  const std::string path = Write("window.yaml", SceneText(fhss, "  - {name: pm, type: phase_mvs, window_samples: 100000}\n"));
+  const Result r = Validate(path);
+  CHECK(r.code == 2);
+  INFO(r.err);
+  CHECK(r.err.find("estimators[0]") != std::string::npos);
+}
+
+TEST_CASE("samples waveforms come from a text file or an HDF5 dataset, sample for sample", "[plan]") {
+  const std::vector<double> values = {0.0, 0.5, -0.25, 1.0, -1.0, 0.125, 0.0};
+  {
+    hdf5::File f = hdf5::File::Create(Dir() + "/samples.h5");
+    f.Root().Write("drive", values, {values.size()});
+  }
+  std::ofstream(Dir() + "/samples.txt") << "# my design\n0\n0.5\n-0.25\n1\n-1\n0.125\n0\n";
+  for (const std::string& spec : {std::string("  w: {type: samples, file: samples.h5, dataset: drive, max_frequency_hz: 50000}\n"),
+                                  std::string("  w: {type: samples, file: samples.txt, max_frequency_hz: 50000}\n")}) {
+    const std::string path = Write("samples.yaml", SceneText(spec, kXcorr));
+    WaveformCmdOptions o;
+    o.scene_path = path;
+    o.tx_id = "T1";
+    std::ostringstream out, err;
+    REQUIRE(CmdWaveform(o, out, err) == 0);
+    std::istringstream in(out.str());
+    std::vector<double> got;
+    for (double v; in >> v;) got.push_back(v);
+    CHECK(got == values);
+  }
+  const std::string missing =
+      Write("missing.yaml", SceneText("  w: {type: samples, file: samples.h5, dataset: nothere, max_frequency_hz: 50000}\n", kXcorr));
+  const Result r = Validate(missing);
+  CHECK(r.code == 2);
+  CHECK(r.err.find("waveforms.w.dataset") != std::string::npos);
+}
