@@ -245,3 +245,51 @@ trials: 40
     CHECK(p.estimators[1].distance_m[n] == Approx(0.01).margin(1e-3));
   }
 }
+
+TEST_CASE("Active architecture: receivers locate a transmitter by TOA and by TDOA", "[experiment]") {
+  // Five receivers (four on the ceiling, one on a wall, so the TDOA geometry is not coplanar), a
+  // transmitter drawn at random in a box each trial, one direct path, 20 dB record SNR.
+  const char* text = R"(upsim: 1
+name: active
+sample_rate_hz: 500000
+duration_s: 0.02
+room: {size_m: [4, 4, 3], reflection: 0}
+propagation: {model: direct}
+transmitters:
+  - {id: T1, transducer: ideal, waveform: c, placement: {type: random, min_m: [1, 1, 0.5], max_m: [3, 3, 1.5]}}
+receivers:
+  - {id: R1, position_m: [0.5, 0.5, 2.9], transducer: ideal}
+  - {id: R2, position_m: [3.5, 0.5, 2.9], transducer: ideal}
+  - {id: R3, position_m: [3.5, 3.5, 2.9], transducer: ideal}
+  - {id: R4, position_m: [0.5, 3.5, 2.9], transducer: ideal}
+  - {id: R5, position_m: [0.1, 2.0, 1.0], transducer: ideal}
+waveforms:
+  c: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}
+noise: {snr_db: 20}
+estimators:
+  - {name: cc, type: xcorr, refine: parabolic}
+positioning: {architecture: active, method: toa}
+trials: 10
+seed: 11
+sweep: {grid: {positioning.method: [toa, tdoa]}}
+)";
+  const std::string scene = WriteScene("active.yaml", text);
+  RunOptions o = Options(scene, TempPath("active.h5"));
+  REQUIRE(Run(o) == 0);
+  const RecordReader r = RecordReader::Open(o.output_path);
+  for (int k : {0, 1}) {
+    const PointResult p = r.ReadPoint(k);
+    REQUIRE(p.targets == 1);
+    std::vector<double> xs;
+    for (int n = 0; n < p.trials; ++n) {
+      INFO("point " << k << " trial " << n);
+      REQUIRE(p.estimators[0].position_status[n] == 0);
+      double e2 = 0;
+      for (int a = 0; a < 3; ++a) e2 += std::pow(p.estimators[0].position_m[n * 3 + a] - p.truth_position_m[n * 3 + a], 2);
+      CHECK(std::sqrt(e2) < 0.002);
+      xs.push_back(p.truth_position_m[n * 3]);
+    }
+    // The transmitter really moved: random placement drew different places in the box.
+    CHECK(*std::max_element(xs.begin(), xs.end()) - *std::min_element(xs.begin(), xs.end()) > 0.3);
+  }
+}
