@@ -757,8 +757,17 @@ Table Group::ReadTable(const std::string& name) const {
 // ---------------------------------------------------------------------------------------------- File
 
 namespace {
-Handle FileAccess() {
+// File access properties; in memory (core driver, no backing store) when
+// in_memory_bytes > 0. The core driver grows its buffer by `increment` with a
+// realloc and a memset each time: growing by half the file's size keeps that
+// to a few copies per commit.
+Handle FileAccess(std::uintmax_t in_memory_bytes = 0) {
   Handle fapl = Check(H5Pcreate(H5P_FILE_ACCESS), ClosePlist, "H5Pcreate");
+  if (in_memory_bytes > 0) {
+    const std::size_t increment = static_cast<std::size_t>(
+        std::clamp<std::uintmax_t>(in_memory_bytes / 2, std::uintmax_t{1} << 20, std::uintmax_t{256} << 20));
+    CheckStatus(H5Pset_fapl_core(fapl.get(), increment, false), "H5Pset_fapl_core");
+  }
   // Closing the file fails while objects are open instead of silently deferring
   // the close (and its errors) to the last object.
   CheckStatus(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_SEMI), "H5Pset_fclose_degree");
@@ -778,20 +787,46 @@ File File::Create(const std::string& path) {
               path);
 }
 
-File File::Open(const std::string& path, Mode mode) {
+File File::OpenWith(const std::string& path, File::Mode mode, bool in_memory) {
   SilenceLibraryErrors();
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw UpsimError(path + ": no such file");
   if (!std::filesystem::is_regular_file(path, ec)) throw UpsimError(path + ": not a regular file");
-  Handle fapl = FileAccess();
+  Handle fapl = FileAccess(in_memory ? std::max<std::uintmax_t>(1, std::filesystem::file_size(path, ec)) : 0);
   const hid_t id =
-      H5Fopen(path.c_str(), mode == Mode::kReadWrite ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl.get());
+      H5Fopen(path.c_str(), mode == File::Mode::kReadWrite ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl.get());
   if (id < 0) {
     const std::string library = LibraryMessage();
     throw UpsimError(path + ": not a readable HDF5 file (truncated or corrupt?)" +
                      (library.empty() ? std::string() : ": " + library));
   }
   return File(Handle(id, CloseFile), path);
+}
+
+File File::Open(const std::string& path, Mode mode) { return OpenWith(path, mode, false); }
+
+File File::OpenInMemory(const std::string& path) { return OpenWith(path, Mode::kReadWrite, true); }
+
+File File::CreateInMemory(const std::string& name) {
+  SilenceLibraryErrors();
+  Handle fcpl = Check(H5Pcreate(H5P_FILE_CREATE), ClosePlist, "H5Pcreate");
+  if (H5Pset_obj_track_times(fcpl.get(), false) < 0) H5Eclear2(H5E_DEFAULT);
+  Handle fapl = FileAccess(1);
+  return File(Check(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()), CloseFile,
+                    "cannot create in-memory file " + name),
+              name);
+}
+
+File::Image File::GetImage() {
+  Flush();
+  const ssize_t size = H5Fget_file_image(handle_.get(), nullptr, 0);
+  if (size < 0) Throw("H5Fget_file_image " + path_);
+  Image image;
+  image.size = static_cast<std::size_t>(size);
+  image.bytes.reset(new unsigned char[std::max<std::size_t>(1, image.size)]);  // not zeroed: HDF5 fills it
+  if (size > 0 && H5Fget_file_image(handle_.get(), image.bytes.get(), image.size) != size)
+    Throw("H5Fget_file_image " + path_);
+  return image;
 }
 
 bool File::IsHdf5(const std::string& path) {

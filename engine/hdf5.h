@@ -28,6 +28,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -193,6 +194,22 @@ class File {
   // True when path names a readable HDF5 file (never throws).
   static bool IsHdf5(const std::string& path);
 
+  // Files held entirely in memory (HDF5's core driver; nothing is ever written
+  // back): CreateInMemory starts an empty file, OpenInMemory reads an existing
+  // file into memory, read-write. Image() returns the bytes of the file as it is
+  // now, for the caller to write where and how it wants. No HDF5 call on such a
+  // file touches the disk after opening, so no disk error can reach HDF5 (whose
+  // error paths on a failed write are not robust in 1.10: a failed flush can
+  // leave state that crashes the library at exit).
+  static File CreateInMemory(const std::string& name);
+  static File OpenInMemory(const std::string& path);
+  // The bytes of a file (storage left uninitialised until HDF5 fills it).
+  struct Image {
+    std::unique_ptr<unsigned char[]> bytes;
+    std::size_t size = 0;
+  };
+  Image GetImage();
+
   File(File&&) = default;
   File& operator=(File&&) = default;
   ~File();
@@ -207,6 +224,7 @@ class File {
 
  private:
   File(Handle handle, std::string path) : handle_(std::move(handle)), path_(std::move(path)) {}
+  static File OpenWith(const std::string& path, Mode mode, bool in_memory);
   Handle handle_;
   std::string path_;
 };

@@ -48,77 +48,38 @@ void RemoveQuietly(const std::string& path) {
   fs::remove(path, ec);
 }
 
-// Copies src to dst (created or truncated), byte for byte; throws on any failure (e.g. ENOSPC).
-void CopyFile(const std::string& src, const std::string& dst) {
-  const int in = ::open(src.c_str(), O_RDONLY | O_CLOEXEC);
-  if (in < 0) throw UpsimError(Errno("cannot open " + src));
-  struct stat st {};
-  if (::fstat(in, &st) != 0) {
-    ::close(in);
-    throw UpsimError(Errno("cannot stat " + src));
-  }
-  const int out = ::open(dst.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, st.st_mode & 0777);
-  if (out < 0) {
-    ::close(in);
-    throw UpsimError(Errno("cannot create " + dst));
-  }
+// Writes bytes to path (created or truncated, mode 0666 less the umask) and,
+// when sync, fsyncs it; throws on any failure (ENOSPC, EFBIG, EIO), removing path.
+void WriteBytes(const std::string& path, const hdf5::File::Image& image, bool sync) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) throw UpsimError(Errno("cannot create " + path));
   std::string failure;
-  off_t left = st.st_size;
-  bool use_copy_range = true;
-  std::vector<char> buffer;
-  while (left > 0 && failure.empty()) {
-    if (use_copy_range) {
-      const ssize_t n = ::copy_file_range(in, nullptr, out, nullptr, static_cast<std::size_t>(left), 0);
-      if (n > 0) {
-        left -= n;
-        continue;
-      }
-      if (n == 0) {
-        failure = "unexpected end of " + src;
-        break;
-      }
-      if (errno == EXDEV || errno == ENOSYS || errno == EINVAL || errno == EOPNOTSUPP) {
-        use_copy_range = false;  // fall back to read/write from where we are
-        continue;
-      }
-      failure = Errno("copying " + src + " to " + dst);
+  std::size_t done = 0;
+  while (done < image.size) {
+    const ssize_t n = ::write(fd, image.bytes.get() + done, image.size - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      failure = Errno("writing " + path);
       break;
     }
-    buffer.resize(1 << 20);
-    const ssize_t n =
-        ::read(in, buffer.data(), std::min<std::size_t>(buffer.size(), static_cast<std::size_t>(left)));
-    if (n <= 0) {
-      failure = n == 0 ? "unexpected end of " + src : Errno("reading " + src);
-      break;
-    }
-    ssize_t done = 0;
-    while (done < n) {
-      const ssize_t w = ::write(out, buffer.data() + done, static_cast<std::size_t>(n - done));
-      if (w < 0) {
-        if (errno == EINTR) continue;
-        failure = Errno("writing " + dst);
-        break;
-      }
-      done += w;
-    }
-    left -= n;
+    done += static_cast<std::size_t>(n);
   }
-  ::close(in);
-  if (::close(out) != 0 && failure.empty()) failure = Errno("closing " + dst);
+  if (failure.empty() && sync && ::fsync(fd) != 0) failure = Errno("fsync " + path);
+  if (::close(fd) != 0 && failure.empty()) failure = Errno("closing " + path);
   if (!failure.empty()) {
-    RemoveQuietly(dst);
+    RemoveQuietly(path);
     throw UpsimError(failure);
   }
 }
 
-void SyncPath(const std::string& path, bool directory) {
-  const int fd = ::open(path.c_str(), (directory ? O_RDONLY | O_DIRECTORY : O_RDWR) | O_CLOEXEC);
+void SyncDirectory(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) throw UpsimError(Errno("cannot open " + path + " to sync it"));
   const int status = ::fsync(fd);
   const int saved = errno;
   ::close(fd);
   // Some file systems cannot fsync a directory (EINVAL): the rename is then as durable as they make it.
-  if (status != 0 && !(directory && (saved == EINVAL || saved == EBADF))) {
+  if (status != 0 && saved != EINVAL && saved != EBADF) {
     errno = saved;
     throw UpsimError(Errno("fsync " + path));
   }
@@ -129,15 +90,17 @@ std::string ParentDirectory(const std::string& path) {
   return parent.empty() ? "." : parent.string();
 }
 
-// Makes tmp the file at path: fsync tmp, rename over path, fsync the directory.
-void Commit(const std::string& tmp, const std::string& path, bool sync) {
-  if (sync) SyncPath(tmp, false);
+// Makes image the file at path atomically: write it to path.tmp, fsync it,
+// rename it over path, fsync the directory.
+void Commit(const hdf5::File::Image& image, const std::string& path, bool sync) {
+  const std::string tmp = TempPath(path);
+  WriteBytes(tmp, image, sync);
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string message = Errno("cannot rename " + tmp + " to " + path);
     RemoveQuietly(tmp);
     throw UpsimError(message);
   }
-  if (sync) SyncPath(ParentDirectory(path), true);
+  if (sync) SyncDirectory(ParentDirectory(path));
 }
 
 std::size_t Count(std::initializer_list<int> dims) {
@@ -570,17 +533,21 @@ RecordWriter RecordWriter::Create(const std::string& path, const RecordHeader& h
   const std::string tmp = TempPath(path);
   RemoveQuietly(tmp);
   try {
-    hdf5::File file = hdf5::File::Create(tmp);
+    hdf5::File::Image image;
     {
-      Group root = file.Root();
-      WriteHeader(root, header, options);
+      hdf5::File file = hdf5::File::CreateInMemory(tmp);
+      {
+        Group root = file.Root();
+        WriteHeader(root, header, options);
+      }
+      image = file.GetImage();
+      file.Close();
     }
-    file.Close();
+    Commit(image, path, options.sync);
   } catch (const UpsimError& e) {
     RemoveQuietly(tmp);
     throw UpsimError("could not create record " + path + ": " + e.what());
   }
-  Commit(tmp, path, options.sync);
 
   RecordWriter writer;
   writer.path_ = path;
@@ -629,16 +596,19 @@ void RecordWriter::WritePoint(const PointResult& point) {
   const std::string tmp = TempPath(path_);
   RemoveQuietly(tmp);
   try {
-    CopyFile(path_, tmp);
-    hdf5::File file = hdf5::File::Open(tmp, hdf5::File::Mode::kReadWrite);
+    hdf5::File::Image image;
     {
-      Group root = file.Root();
-      Group points = root.OpenGroup("points");
-      WritePointGroup(points, point, options_);
-      root.AppendTable("summary", SummaryTable(rows, header_.error_thresholds_m.size()));
+      hdf5::File file = hdf5::File::OpenInMemory(path_);  // OUT.h5 itself is only read
+      {
+        Group root = file.Root();
+        Group points = root.OpenGroup("points");
+        WritePointGroup(points, point, options_);
+        root.AppendTable("summary", SummaryTable(rows, header_.error_thresholds_m.size()));
+      }
+      image = file.GetImage();
+      file.Close();
     }
-    file.Close();
-    Commit(tmp, path_, options_.sync);
+    Commit(image, path_, options_.sync);
   } catch (const UpsimError& e) {
     RemoveQuietly(tmp);
     throw UpsimError("could not write point " + std::to_string(point.index) + " to " + path_ + " (" +
@@ -664,6 +634,8 @@ RecordReader RecordReader::Open(const std::string& path) {
     reader.header_ = ReadHeader(root);
   } catch (const UpsimError& e) {
     throw UpsimError(path + ": not an upsim record (" + std::string(e.what()) + ")");
+  } catch (const std::exception& e) {
+    throw UpsimError(path + ": cannot read the record header (" + std::string(e.what()) + ")");
   }
   return reader;
 }
@@ -742,6 +714,8 @@ PointResult RecordReader::ReadPoint(int index) const {
     return p;
   } catch (const UpsimError& e) {
     throw UpsimError(path_ + ": " + e.what());
+  } catch (const std::exception& e) {  // std::bad_alloc, std::length_error on absurd sizes in a corrupt file
+    throw UpsimError(path_ + ": cannot read point " + std::to_string(index) + " (" + e.what() + ")");
   }
 }
 
@@ -750,6 +724,8 @@ std::vector<SummaryRow> RecordReader::ReadSummary() const {
     return RowsFromTable(file_.Root().ReadTable("summary"), header_.error_thresholds_m.size());
   } catch (const UpsimError& e) {
     throw UpsimError(path_ + ": " + e.what());
+  } catch (const std::exception& e) {
+    throw UpsimError(path_ + ": cannot read /summary (" + e.what() + ")");
   }
 }
 

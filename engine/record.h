@@ -32,13 +32,14 @@
 // units of the received samples; two_e_over_n0 is linear (not dB).
 //
 // Interruption safety (details in engine/README.md): the writer never modifies
-// OUT.h5 in place. Each commit copies OUT.h5 to OUT.h5.tmp, writes the point
-// there, closes and fsyncs it, and rename()s it over OUT.h5 (then fsyncs the
-// directory). A kill -9 or a full disk at any moment therefore leaves OUT.h5 as
-// it was after the last completed point (plus, possibly, a stale OUT.h5.tmp
-// that the next writer removes). Cost: each commit copies the whole file, so a
-// run writes about P^2 / 2 point-sizes in total for P points: negligible for
-// files of tens of MB (a copy runs at page-cache speed, ~1 GB/s).
+// OUT.h5 in place. Each commit reads OUT.h5 into memory (HDF5's core driver),
+// adds the point there, writes the resulting image to OUT.h5.tmp, fsyncs it and
+// rename()s it over OUT.h5 (then fsyncs the directory). A kill -9 or a full disk
+// at any moment therefore leaves OUT.h5 as it was after the last completed point
+// (plus, possibly, a stale OUT.h5.tmp that the next writer removes), and no disk
+// error ever reaches HDF5. Cost: each commit reads and writes the whole file
+// (about P^2 / 2 point-sizes of I/O for P points) and holds it in memory twice:
+// negligible for files of tens of MB, meant for files up to a few hundred MB.
 //
 // Threading: one writer per file, used from one thread (serial HDF5).
 #pragma once
