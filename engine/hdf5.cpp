@@ -761,8 +761,13 @@ namespace {
 // in_memory_bytes > 0. The core driver grows its buffer by `increment` with a
 // realloc and a memset each time: growing by half the file's size keeps that
 // to a few copies per commit.
-Handle FileAccess(std::uintmax_t in_memory_bytes = 0) {
+Handle FileAccess(std::uintmax_t in_memory_bytes = 0, bool lock = true) {
   Handle fapl = Check(H5Pcreate(H5P_FILE_ACCESS), ClosePlist, "H5Pcreate");
+  // HDF5 1.10.7+ flock()s files it opens: shared for readers, exclusive for
+  // writers. Files that are only read (read-only, or read into memory and never
+  // written back) need no lock, and taking one would make a reader (h5py,
+  // upsim inspect) and the record writer refuse each other.
+  if (!lock) CheckStatus(H5Pset_file_locking(fapl.get(), false, true), "H5Pset_file_locking");
   if (in_memory_bytes > 0) {
     const std::size_t increment = static_cast<std::size_t>(
         std::clamp<std::uintmax_t>(in_memory_bytes / 2, std::uintmax_t{1} << 20, std::uintmax_t{256} << 20));
@@ -792,7 +797,9 @@ File File::OpenWith(const std::string& path, File::Mode mode, bool in_memory) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw UpsimError(path + ": no such file");
   if (!std::filesystem::is_regular_file(path, ec)) throw UpsimError(path + ": not a regular file");
-  Handle fapl = FileAccess(in_memory ? std::max<std::uintmax_t>(1, std::filesystem::file_size(path, ec)) : 0);
+  const bool writes_to_disk = mode == File::Mode::kReadWrite && !in_memory;
+  Handle fapl = FileAccess(in_memory ? std::max<std::uintmax_t>(1, std::filesystem::file_size(path, ec)) : 0,
+                           writes_to_disk);
   const hid_t id =
       H5Fopen(path.c_str(), mode == File::Mode::kReadWrite ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl.get());
   if (id < 0) {

@@ -190,6 +190,7 @@ class File {
   // Creates a new file; fails (UpsimError) when the path exists.
   static File Create(const std::string& path);
   // Opens an existing HDF5 file; UpsimError when missing, not HDF5, or corrupt.
+  // Read-only opens take no file lock (see OpenInMemory).
   static File Open(const std::string& path, Mode mode = Mode::kReadOnly);
   // True when path names a readable HDF5 file (never throws).
   static bool IsHdf5(const std::string& path);
@@ -198,7 +199,8 @@ class File {
   // back): CreateInMemory starts an empty file, OpenInMemory reads an existing
   // file into memory, read-write. Image() returns the bytes of the file as it is
   // now, for the caller to write where and how it wants. No HDF5 call on such a
-  // file touches the disk after opening, so no disk error can reach HDF5 (whose
+  // file touches the disk after opening (and OpenInMemory takes no file lock, so
+  // readers holding the file open do not stop it), so no disk error can reach HDF5 (whose
   // error paths on a failed write are not robust in 1.10: a failed flush can
   // leave state that crashes the library at exit).
   static File CreateInMemory(const std::string& name);

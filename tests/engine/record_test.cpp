@@ -542,12 +542,34 @@ TEST_CASE("A run killed with SIGKILL at arbitrary moments resumes to the uninter
       }
       _exit(0);
     }
-    const int delay_us = static_cast<int>(rng.Uniform(0.0, 1.2 * whole_us));  // anywhere in a run
-    usleep(static_cast<useconds_t>(delay_us));
-    kill(child, SIGKILL);
+    // Wait until the child has committed `wait_for` points (polling the file,
+    // which is always complete), then kill it a random moment later, within
+    // about one point's time: every stage of a run gets hit, whatever the load.
+    const int wait_for = attempt % kPoints;
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
     int status = 0;
-    waitpid(child, &status, 0);
-    INFO("attempt " << attempt << ", killed after " << delay_us << " us");
+    bool exited = false;
+    while (!exited && std::chrono::steady_clock::now() < give_up) {
+      if (waitpid(child, &status, WNOHANG) == child) {
+        exited = true;
+        break;
+      }
+      std::size_t committed = 0;
+      try {
+        if (fs::exists(path)) committed = RecordReader::Open(path).CompletedPoints().size();
+      } catch (const upsim::UpsimError&) {
+        FAIL("the file being written did not open");
+      }
+      if (static_cast<int>(committed) >= wait_for) break;
+      usleep(500);
+    }
+    const int delay_us = static_cast<int>(rng.Uniform(0.0, 1.5 * whole_us / kPoints));
+    usleep(static_cast<useconds_t>(delay_us));
+    if (!exited) {
+      kill(child, SIGKILL);
+      waitpid(child, &status, 0);
+    }
+    INFO("attempt " << attempt << ", killed " << delay_us << " us after point " << wait_for);
     if (WIFSIGNALED(status)) ++interrupted;
     if (fs::exists(path)) {
       // Whatever the moment, the file opens and holds a prefix of complete points.
@@ -561,6 +583,42 @@ TEST_CASE("A run killed with SIGKILL at arbitrary moments resumes to the uninter
     run(path, true);
     CHECK(ReadBytes(path) == expected);
   }
-  CHECK(interrupted >= 3);  // most attempts really were interrupted
-  CHECK(midway >= 1);       // and some after a few points
+  CHECK(interrupted >= 4);  // most attempts really were interrupted
+  CHECK(midway >= 2);       // and several after some points
+}
+
+TEST_CASE("Commits succeed while readers hold the file open, and readers keep their version", "[record]") {
+  const std::string path = TestPath("readers.h5");
+  RecordWriter writer = RecordWriter::Create(path, Header(4), FastOptions());
+  writer.WritePoint(MakePoint(0, 5));
+  {
+    RecordReader ours = RecordReader::Open(path);
+    writer.WritePoint(MakePoint(1, 5));
+    CHECK(ours.CompletedPoints() == std::vector<int>{0});  // the version it opened
+  }
+  // Another process holding HDF5's default shared file lock, as h5py does.
+  int to_parent[2], to_child[2];
+  REQUIRE(pipe(to_parent) == 0);
+  REQUIRE(pipe(to_child) == 0);
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const char opened = file >= 0 ? 'y' : 'n';
+    (void)!write(to_parent[1], &opened, 1);
+    char done = 0;
+    (void)!read(to_child[0], &done, 1);
+    _exit(0);
+  }
+  char opened = 0;
+  REQUIRE(read(to_parent[0], &opened, 1) == 1);
+  CHECK(opened == 'y');
+  CHECK_NOTHROW(writer.WritePoint(MakePoint(2, 5)));
+  CHECK_NOTHROW(writer.WritePoint(MakePoint(3, 5)));
+  const char done = 'd';
+  REQUIRE(write(to_child[1], &done, 1) == 1);
+  int status = 0;
+  waitpid(child, &status, 0);
+  for (int fd : {to_parent[0], to_parent[1], to_child[0], to_child[1]}) close(fd);
+  CHECK(RecordReader::Open(path).CompletedPoints() == std::vector<int>{0, 1, 2, 3});
 }
