@@ -28,6 +28,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -189,9 +190,27 @@ class File {
   // Creates a new file; fails (UpsimError) when the path exists.
   static File Create(const std::string& path);
   // Opens an existing HDF5 file; UpsimError when missing, not HDF5, or corrupt.
+  // Read-only opens take no file lock (see OpenInMemory).
   static File Open(const std::string& path, Mode mode = Mode::kReadOnly);
   // True when path names a readable HDF5 file (never throws).
   static bool IsHdf5(const std::string& path);
+
+  // Files held entirely in memory (HDF5's core driver; nothing is ever written
+  // back): CreateInMemory starts an empty file, OpenInMemory reads an existing
+  // file into memory, read-write. Image() returns the bytes of the file as it is
+  // now, for the caller to write where and how it wants. No HDF5 call on such a
+  // file touches the disk after opening (and OpenInMemory takes no file lock, so
+  // readers holding the file open do not stop it), so no disk error can reach HDF5 (whose
+  // error paths on a failed write are not robust in 1.10: a failed flush can
+  // leave state that crashes the library at exit).
+  static File CreateInMemory(const std::string& name);
+  static File OpenInMemory(const std::string& path);
+  // The bytes of a file (storage left uninitialised until HDF5 fills it).
+  struct Image {
+    std::unique_ptr<unsigned char[]> bytes;
+    std::size_t size = 0;
+  };
+  Image GetImage();
 
   File(File&&) = default;
   File& operator=(File&&) = default;
@@ -207,6 +226,7 @@ class File {
 
  private:
   File(Handle handle, std::string path) : handle_(std::move(handle)), path_(std::move(path)) {}
+  static File OpenWith(const std::string& path, Mode mode, bool in_memory);
   Handle handle_;
   std::string path_;
 };
