@@ -9,21 +9,13 @@
 #include "engine/core/rng.h"
 #include "engine/core/units.h"
 #include "waveforms/waveform.h"
+#include "tests/waveforms/designs.h"
 
 using namespace upsim;
 using namespace upsim::waveforms;
+using namespace upsim::waveforms::testing;
 
 namespace {
-
-constexpr double kFs = 1e6;
-
-ChirpSpec KhyamChirp() {
-  ChirpSpec c;
-  c.f_start_hz = 35e3;
-  c.f_stop_hz = 45e3;
-  c.duration_s = 5e-3;
-  return c;
-}
 
 Signal RandomSignal(int n, double start_s, std::uint64_t sub) {
   RngKey key;

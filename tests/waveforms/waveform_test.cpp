@@ -12,31 +12,13 @@
 #include "engine/core/fft.h"
 #include "engine/core/units.h"
 #include "waveforms/report.h"
+#include "tests/waveforms/designs.h"
 
 using namespace upsim;
 using namespace upsim::waveforms;
+using namespace upsim::waveforms::testing;
 
 namespace {
-
-constexpr double kFs = 1e6;
-
-ChirpSpec KhyamChirp() {
-  ChirpSpec c;
-  c.f_start_hz = 35e3;
-  c.f_stop_hz = 45e3;
-  c.duration_s = 5e-3;
-  return c;
-}
-
-FhssSpec SaadFhss() {
-  FhssSpec s;
-  s.f_low_hz = 28e3;
-  s.slot_spacing_hz = 500;
-  s.n_slots = 16;
-  s.n_hops = 16;
-  s.hop_duration_s = 2.2e-3;
-  return s;
-}
 
 // Zero crossings, in seconds: the root of the cubic through the four samples
 // around each sign change (bisection), accurate to ~(2 pi f / fs)^4 of a sample.
