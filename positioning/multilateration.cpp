@@ -275,12 +275,7 @@ MultilaterationSummary Multilaterate(const std::vector<Vec3>& anchors_m,
     const Vec3 cl = internal::ClampInto(options.bounds, start.x, 1e-9);
     p[0] = cl.x(), p[1] = cl.y(), p[2] = cl.z();
   }
-  ceres::Problem::Options problem_options;
-  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.enable_fast_removal = false;
-  problem_options.disable_all_safety_checks = true;
-  ceres::Problem problem(problem_options);
+  ceres::Problem problem(internal::LeanProblemOptions());
   std::vector<ArrivalResidual> functors(n);
   std::vector<ArrivalCost> costs;
   std::vector<internal::WeightedLoss> losses;

@@ -302,12 +302,7 @@ TrilaterationSummary Trilaterate(const std::vector<Vec3>& anchors_m, const std::
     const Vec3 c = internal::ClampInto(options.bounds, start, 1e-9);
     x[0] = c.x(), x[1] = c.y(), x[2] = c.z();
   }
-  ceres::Problem::Options problem_options;
-  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.enable_fast_removal = false;
-  problem_options.disable_all_safety_checks = true;
-  ceres::Problem problem(problem_options);
+  ceres::Problem problem(internal::LeanProblemOptions());
   std::vector<RangeResidual> functors(n);
   std::vector<RangeCost> costs;
   std::vector<internal::WeightedLoss> losses;

@@ -47,6 +47,17 @@ struct MirrorDecision {
 MirrorDecision ChooseMirror(const Vec3& p_pos, const Vec3& p_neg, MirrorChoice choice, const Box& bounds,
                             double inside_tol_m);
 
+// Problem options of every solve: cost and loss objects live on the caller's stack (not owned),
+// no fast removal, no safety checks (the residual blocks are built correctly by construction).
+inline ceres::Problem::Options LeanProblemOptions() {
+  ceres::Problem::Options o;
+  o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  o.enable_fast_removal = false;
+  o.disable_all_safety_checks = true;
+  return o;
+}
+
 // w * rho(s) with rho identity, Huber or Cauchy of scale a (metres): a Ceres loss that needs no allocation.
 class WeightedLoss final : public ceres::LossFunction {
  public:
