@@ -17,7 +17,9 @@
 #  - Drive: tone bursts of N = 5, 10, 15 cycles at 60 kHz (N/f: 83.3, 166.7, 250.0 us; choice 2).
 #  - The "pulse" (drive capacitively coupled into the receiver at emission time) is the receiver's
 #    feedthrough: gain 0.01 V per drive unit (10 mV, about three times the echo at 0.3 m; the paper
-#    clamps it with diodes and gives no level), delay 0.
+#    clamps it with diodes and gives no level), delay 0. The burst starts at 0.1 ms into the record
+#    (start_s; TOFs are counted from it) so that the template's pulse window, widened by 10 %,
+#    lies inside the record.
 #  - Timing jitter between transmission and acquisition: 1 us std per record (choice 10, not given);
 #    it is what the template's pulse-pulse correlation removes.
 #  - fs = 1 MHz (0.34 mm per sample; not given), SNR 30 dB over the direct echo (Sec. 3: "> 30 dB";
@@ -49,7 +51,7 @@ room:
 propagation:
   model: direct
 transmitters:
-  - {id: TX, position_m: [0.1, 0.2, 0.2], transducer: pvdf60, facing: [1, 0, 0], waveform: burst}
+  - {id: TX, position_m: [0.1, 0.2, 0.2], transducer: pvdf60, facing: [1, 0, 0], waveform: burst, start_s: 0.0001}
 receivers:
   - id: RX
     transducer: pvdf60
