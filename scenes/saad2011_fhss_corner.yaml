@@ -2,8 +2,8 @@
 # transmitter "at the corner of the room"? The paper does not say, and the results depend on it: at
 # 1 cm from the three walls the first-order images nearly coincide with the source (no delay spread),
 # at 10-50 cm they arrive within a hop and bias the phase. Table V's conditions (reflection 0.7) at
-# SNR 10 dB, where the paper's RMSE exceeds its sigma; the transmitter 0.01, 0.05, 0.10, 0.25, 0.50 m
-# from each wall of the origin corner. Receivers are drawn at least 0.6 m from the origin walls so
+# SNR 10 dB, where the paper's RMSE exceeds its sigma; the transmitter 0.002, 0.01, 0.05, 0.10, 0.25,
+# 0.50, 1.0 m from each wall of the origin corner (0.002 m: as close as the engine allows, 1 mm). Receivers are drawn at least 0.6 m from the origin walls so
 # that every point samples the same receiver region.
 upsim: 1
 name: saad2011_fhss_corner
@@ -37,4 +37,4 @@ trials: 400
 seed: 2011
 sweep:
   zip:
-    transmitters[0].position_m: [[0.01, 0.01, 0.01], [0.05, 0.05, 0.05], [0.1, 0.1, 0.1], [0.25, 0.25, 0.25], [0.5, 0.5, 0.5]]
+    transmitters[0].position_m: [[0.002, 0.002, 0.002], [0.01, 0.01, 0.01], [0.05, 0.05, 0.05], [0.1, 0.1, 0.1], [0.25, 0.25, 0.25], [0.5, 0.5, 0.5], [1.0, 1.0, 1.0]]

@@ -157,7 +157,7 @@ def print_plain(title, header, rows, note=None):
 
 def trials_note(points, meta):
     n = sorted({p.tof.shape[0] for p in points})
-    return "(record: %s trials per point%s, seed %d)" % (
+    return "(record: %s estimates per link and point (places x trials)%s, seed %d)" % (
         "/".join(str(x) for x in n), (", " + meta["overrides"]) if meta["overrides"] else "", meta["seed"])
 
 
@@ -165,9 +165,15 @@ def trials_note(points, meta):
 # Laureti 2022.
 
 def laureti(args):
+    laureti_record(args, "laureti2022_fmcw", "", "")
+    if os.path.exists(os.path.join(args.records, "laureti2022_fmcw_3periods.h5")):
+        laureti_record(args, "laureti2022_fmcw_3periods", " -- VARIANT: three periods (8 ms FMCW DFT)", "_3periods")
+
+
+def laureti_record(args, scene, title, fig_suffix):
     rows = paper_rows(args.papers, "laureti2022")
-    pts, meta = load_points(os.path.join(args.records, "laureti2022_fmcw.h5"))
-    print("## Laureti et al. 2022: correlation vs FMCW vs modified FMCW " + trials_note(pts, meta))
+    pts, meta = load_points(os.path.join(args.records, scene + ".h5"))
+    print("## Laureti et al. 2022: correlation vs FMCW vs modified FMCW%s %s" % (title, trials_note(pts, meta)))
     methods = [("correlation", "corr"), ("fmcw", "fmcw"), ("fmcw_modified", "fmcw_mod")]
     stats = {}
     for p in pts:
@@ -242,7 +248,7 @@ def laureti(args):
         fig_.suptitle("Laureti 2022 %s (ours): mean estimate vs truth, %s" %
                       ("Fig. 9" if interp else "Fig. 8", "parabolic fit" if interp else "no interpolation"))
         fig_.tight_layout()
-        path = os.path.join(args.figures, fig + "_mean_distance.png")
+        path = os.path.join(args.figures, fig + "_mean_distance" + fig_suffix + ".png")
         fig_.savefig(path, dpi=90)
         plt.close(fig_)
         print("\nwrote " + path)
