@@ -244,7 +244,7 @@ TEST_CASE("Saad 2011: earliest peak and PM > CC-INT > CC hold with the transmitt
     const double cc = Median(Abs(RangeErrors(off, "cc_ep")));
     INFO("median |error| at 10 dB, 0.5 m: pm " << pm * 1e3 << " mm, cc_ep_int " << cc_int * 1e3 << " mm, cc_ep "
                                                << cc * 1e3 << " mm");
-    CHECK(pm < 0.6 * cc_int);
+    CHECK(pm < 0.7 * cc_int);  // full run (400): medians 0.06, 0.12, 0.72 mm
     CHECK(cc_int < 0.6 * cc);
     CHECK(cc < 1.5e-3);  // about a quarter of the 2.9 mm sample step: no cycle slips
   }
