@@ -103,11 +103,19 @@ def paper_value(rows, source_prefix, quantity, method, snr=None, param_value=Non
             continue
         if snr is not None and (r["snr_db"] == "" or float(r["snr_db"]) != float(snr)):
             continue
-        if param_value is not None and (r["param_value"] == "" or r["param_value"] != str(param_value)
-                                        and _num(r["param_value"]) != _num(param_value)):
+        if param_value is not None and not _same_param(r["param_value"], param_value):
             continue
         return None if r["value"] == "NA" else float(r["value"])
     return None
+
+
+def _same_param(text, value):
+    if text == "":
+        return False
+    if text == str(value):
+        return True
+    a, b = _num(text), _num(value)
+    return a is not None and b is not None and a == b
 
 
 def _num(v):
@@ -294,7 +302,7 @@ def pullano(args):
             body.append(["%d" % c, "%.2f" % s] + [fmt(r[m]["se"] * 1e3, 1) for m in methods] +
                         [fmt(r[m]["rep_max"] * 1e3, 1) for m in methods] +
                         [fmt(r[m]["bias"], 2) for m in methods])
-    print_plain("Standard error (per position, 4 repeats) and repeatability (|forward - return| mean), um; bias, mm",
+    print_plain("Standard error (per position and pass, 4 repeats) and maximum repeatability error (|mean forward - mean return|), um; bias, mm",
                 ["N cycles", "step (mm)"] + ["SE %s (um)" % m for m in methods] +
                 ["max repeat. %s (um)" % m for m in methods] + ["bias %s (mm)" % m for m in methods], body,
                 note="The paper prints no values for Figs. 7 and 8; bias includes the threshold's rise time.")
