@@ -77,7 +77,7 @@ std::vector<KeySpec> BuildTable() {
           .Meaning("Sample rate of every emission and record. At least twice the highest frequency any model "
                    "of the scene needs (see the rules)."));
   add(Row("duration_s", KeyType::kNumber).Unit("s").Range(Positive())
-          .DefaultText("latest emission end + longest direct path / c + 1 ms (see the rules)")
+          .DefaultText("latest emission end + room diagonal / c + 1 ms (see the rules)")
           .Meaning("Length of each receiver record, from t = 0 (the emission instant of the scene). Also the "
                    "arrival-time truncation of the image-source model."));
 
@@ -216,8 +216,8 @@ std::vector<KeySpec> BuildTable() {
           .DefaultText("derived from `user`")
           .Meaning("Slot of each hop (n_hops entries, each 0 .. n_slots - 1)."));
   add(Row("waveforms.*.user", KeyType::kInteger).Range(AtLeast(0)).Default("0").When({"fhss"})
-          .Meaning("User index the hop pattern is derived from when no pattern is given; different users' "
-                   "patterns never share a slot in the same hop."));
+          .Meaning("User index (0 .. n_slots - 1) the hop pattern is derived from when no pattern is given; "
+                   "different users' patterns never share a slot in the same hop."));
   add(Row("waveforms.*.file", KeyType::kString).Required().When({"samples"})
           .Meaning("Text file (one sample per line) or HDF5 file, beside the scene or under data/, at "
                    "sample_rate_hz."));
@@ -359,6 +359,8 @@ std::string Escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     if (c == '|') out += "\\|";
+    else if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
     else out += c;
   }
   return out;
@@ -530,23 +532,24 @@ const std::vector<std::string>& SceneRules() {
       "1 mm from every wall (kMinWallDistanceM): a point on a wall coincides with its own image, so mount "
       "it 1 mm or more inside. Box corners: min_m <= max_m on every axis; grid counts are three numbers.",
       "A transmitter and a receiver at fixed positions are at least 1 mm apart (kMinTransducerSeparationM).",
-      "Placements other than a fixed position are for what is located: receivers in the passive "
-      "architecture, transmitters in the active one (any in range_only).",
       "`facing` and `normal` are not zero vectors.",
       "A transducer name is `ideal` or a file data/transducers/<name>.txt (the data folder is a parameter "
       "of the loader). A file may state `center_frequency_hz`, `bandwidth_hz` (-3 dB) and "
-      "`upper_frequency_hz` on lines `name: value` or `# name = value`; the top of its stated band "
-      "(upper_frequency_hz, else centre + bandwidth / 2, else the centre) enters the sample-rate rule.",
+      "`upper_frequency_hz` on lines `name: value` or `# name = value`; its centre frequency (the "
+      "resonance its band model must represent) enters the sample-rate rule, its band edges do not (a "
+      "linear band model adds no frequency to the emission).",
       "Without `access:` every transmitter names a waveform that exists under `waveforms:`; with `access:` "
       "no transmitter gives `waveform` or `start_s` (the scheme assigns them) and `access.waveform` exists. "
       "orthogonal_chirp and fdm need a `chirp` base (fdm also accepts `fmcw`), fhss an `fhss` base without a "
       "`pattern`; tdm needs slot_s at least as long as the base emission.",
       "Waveforms: orthogonal_chirp member < n_members; an fhss pattern has n_hops entries, each naming an "
-      "existing slot (0 .. n_slots - 1); a samples file exists beside the scene or under the data folder.",
+      "existing slot (0 .. n_slots - 1); an fhss user is below n_slots, and fhss access has at most n_slots "
+      "transmitters (only n_slots users can hop without sharing a slot); a samples file exists beside the "
+      "scene or under the data folder.",
       "sample_rate_hz is at least twice the highest frequency any model of the scene needs: the top of "
       "every waveform (chirp, fmcw: max(f_start_hz, f_stop_hz); orthogonal_chirp: that + (M - 1) / (M "
       "duration_s); tone_burst: frequency_hz; fhss: f_low_hz + n_slots slot_spacing_hz; samples: "
-      "max_frequency_hz when given) and the top of every used transducer's stated band.",
+      "max_frequency_hz when given) and the stated centre frequency of every used transducer.",
       "`noise:` gives at most one of snr_db and std. `multipath:` fits count echoes min_separation_s apart "
       "within max_excess_delay_s.",
       "Estimators fit the emissions: phase_mvs needs every transmitter to hop (fhss); fmcw needs periodic "
@@ -554,10 +557,11 @@ const std::vector<std::string>& SceneRules() {
       "the record.",
       "Positioning: passive needs at least 3 transmitters (4 with tdoa), active at least 3 receivers (4 with "
       "tdoa).",
-      "Default duration_s: the latest emission end (start_s + emission length) + the room diagonal / c "
-      "(twice that with reflectors) + multipath.max_excess_delay_s + 5 noise.jitter_s + feedthrough delay "
-      "+ 1 ms (kDefaultDurationMarginS). It is required when a waveform's length is unknown before reading "
-      "it (HDF5 samples).",
+      "Default duration_s: the latest emission end (start_s + emission length) + the larger of (the room "
+      "diagonal / c, twice that with reflectors, + multipath.max_excess_delay_s) and the largest feedthrough "
+      "delay_s, + 5 noise.jitter_s + 1 ms (kDefaultDurationMarginS). The diagonal bounds every direct path "
+      "wherever a placement puts the transducers. duration_s is required when a waveform's length is unknown "
+      "before reading it (HDF5 samples).",
       "Sizes: image sources per transmitter-receiver pair are estimated as (4 pi / 3) (c duration_s)^3 / V "
       "(arrival-time truncation) or (2N + 1)(2N^2 + 2N + 3) / 3 for max_order N, whichever is smaller (1 "
       "for the direct model); all pairs together must not exceed limits.max_images. A record of "
@@ -594,6 +598,7 @@ std::string SceneReferenceMarkdown() {
                             k.type != KeyType::kNamedMap;
     const std::string this_section = top_scalar ? std::string("(top level)") : top;
     if (this_section != section) {
+      if (!section.empty()) md << "\n";
       section = this_section;
       if (top_scalar) {
         md << (top_level_sections++ ? "## Top level (continued)\n\n" : "## Top level\n\n");
@@ -630,7 +635,7 @@ std::string SceneReferenceMarkdown() {
        << Escape(def) << " | " << Escape(meaning) << " |\n";
   }
   md << "\n## Rules across keys\n\n";
-  for (const std::string& r : SceneRules()) md << "- " << r << "\n";
+  for (const std::string& r : SceneRules()) md << "- " << Escape(r) << "\n";
   return md.str();
 }
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -41,6 +42,11 @@ std::string Join(const std::vector<std::string>& v, const std::string& sep) {
   std::string s;
   for (size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
   return s;
+}
+
+// Whole numbers of the file into int fields, clamped (a count of 1e15 stays huge, not negative).
+int ToInt(long long v) {
+  return static_cast<int>(std::clamp<long long>(v, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
 }
 
 bool Admits(const KeySpec& k, const std::string& type) {
@@ -541,7 +547,7 @@ class Parser {
 
   void ReadTop(const YAML::Node& root) {
     Scene& s = *scene_;
-    s.schema_version = static_cast<int>(r_.Int(root, "", "", "upsim"));
+    s.schema_version = ToInt(r_.Int(root, "", "", "upsim"));
     s.name = r_.Str(root, "", "", "name");
     if (s.name.empty()) s.name = std::filesystem::path(doc_.path).stem().string();
     s.sample_rate_hz = r_.Num(root, "", "", "sample_rate_hz");
@@ -589,7 +595,7 @@ class Parser {
   void ReadPropagation(const YAML::Node& m) {
     PropagationSpec& p = scene_->propagation;
     p.model = static_cast<PropagationModel>(r_.Enum(m, "propagation", "propagation", "model"));
-    p.max_order = static_cast<int>(std::min<long long>(r_.Int(m, "propagation", "propagation", "max_order"), 1 << 20));
+    p.max_order = ToInt(r_.Int(m, "propagation", "propagation", "max_order"));
   }
 
   // Inside the room and at least kMinWallDistanceM from every wall.
@@ -720,7 +726,11 @@ class Parser {
       for (size_t i = 0; i < tx.size(); ++i) {
         const std::string path = "transmitters[" + std::to_string(i) + "]";
         const YAML::Node e = tx[i];
-        if (!e.IsMap()) continue;
+        if (!e.IsMap()) {  // reported by the walk; a placeholder keeps indices aligned
+          scene_->transmitters.emplace_back();
+          tx_nodes_.push_back(e);
+          continue;
+        }
         const std::string pat = "transmitters[]";
         TransmitterSpec t;
         t.id = r_.Str(e, pat, path, "id");
@@ -741,7 +751,10 @@ class Parser {
       for (size_t i = 0; i < rx.size(); ++i) {
         const std::string path = "receivers[" + std::to_string(i) + "]";
         const YAML::Node e = rx[i];
-        if (!e.IsMap()) continue;
+        if (!e.IsMap()) {  // reported by the walk; a placeholder keeps indices aligned
+          scene_->receivers.emplace_back();
+          continue;
+        }
         const std::string pat = "receivers[]";
         ReceiverSpec r;
         r.id = r_.Str(e, pat, path, "id");
@@ -835,11 +848,11 @@ class Parser {
             w.law = static_cast<SweepLaw>(r_.Enum(e, pat, path, "law"));
           } else if (w.type == WaveformType::kFmcw) {
             w.law = static_cast<SweepLaw>(r_.Enum(e, pat, path, "law"));
-            w.n_periods = static_cast<int>(r_.Int(e, pat, path, "n_periods"));
+            w.n_periods = ToInt(r_.Int(e, pat, path, "n_periods"));
             w.emission_duration_s = w.n_periods * w.duration_s;
           } else {
-            w.n_members = static_cast<int>(r_.Int(e, pat, path, "n_members"));
-            w.member = static_cast<int>(r_.Int(e, pat, path, "member"));
+            w.n_members = ToInt(r_.Int(e, pat, path, "n_members"));
+            w.member = ToInt(r_.Int(e, pat, path, "member"));
             if (r_.Good(e, path, "member") && r_.Good(e, path, "n_members") && w.member >= w.n_members) {
               Error(path + ".member", "must be below n_members = " + std::to_string(w.n_members) +
                                           " (members are 0 .. " + std::to_string(w.n_members - 1) + ")");
@@ -852,7 +865,7 @@ class Parser {
           break;
         case WaveformType::kToneBurst:
           w.frequency_hz = r_.Num(e, pat, path, "frequency_hz");
-          w.n_cycles = static_cast<int>(r_.Int(e, pat, path, "n_cycles"));
+          w.n_cycles = ToInt(r_.Int(e, pat, path, "n_cycles"));
           w.top_frequency_hz = w.frequency_hz;
           w.emission_duration_s = w.frequency_hz > 0 ? w.n_cycles / w.frequency_hz : 0;
           top_key_[name] = path + ".frequency_hz";
@@ -860,10 +873,10 @@ class Parser {
         case WaveformType::kFhss: {
           w.f_low_hz = r_.Num(e, pat, path, "f_low_hz");
           w.slot_spacing_hz = r_.Num(e, pat, path, "slot_spacing_hz");
-          w.n_slots = static_cast<int>(r_.Int(e, pat, path, "n_slots"));
-          w.n_hops = static_cast<int>(r_.Int(e, pat, path, "n_hops"));
+          w.n_slots = ToInt(r_.Int(e, pat, path, "n_slots"));
+          w.n_hops = ToInt(r_.Int(e, pat, path, "n_hops"));
           w.hop_duration_s = r_.Num(e, pat, path, "hop_duration_s");
-          w.user = static_cast<int>(r_.Int(e, pat, path, "user"));
+          w.user = ToInt(r_.Int(e, pat, path, "user"));
           for (long long s : r_.IntList(e, path, "pattern")) w.pattern.push_back(static_cast<int>(s));
           if (!w.pattern.empty() && r_.Good(e, path, "n_slots")) {
             for (size_t h = 0; h < w.pattern.size(); ++h) {
@@ -879,7 +892,11 @@ class Parser {
             Error(path + ".pattern", "has " + std::to_string(w.pattern.size()) + " hops, but n_hops = " +
                                          std::to_string(w.n_hops));
           }
-          w.top_frequency_hz = w.f_low_hz + w.n_slots * w.slot_spacing_hz;
+          if (w.pattern.empty() && r_.Good(e, path, "user") && r_.Good(e, path, "n_slots") && w.user >= w.n_slots) {
+            Error(path + ".user", "must be below n_slots = " + std::to_string(w.n_slots) +
+                                      ": only n_slots users can hop without ever sharing a slot in a hop");
+          }
+          w.top_frequency_hz = w.f_low_hz + static_cast<double>(w.n_slots) * w.slot_spacing_hz;
           w.emission_duration_s = w.n_hops * w.hop_duration_s;
           top_key_[name] = path + ".n_slots";
           break;
@@ -958,6 +975,10 @@ class Parser {
             else if (!base->pattern.empty())
               Error("access.scheme", "fhss access derives one pattern per transmitter from its index; remove "
                                      "waveforms." + a.waveform + ".pattern");
+            else if (static_cast<int>(n_tx) > base->n_slots)
+              Error("access.scheme", "fhss access gives each of the " + std::to_string(n_tx) +
+                                         " transmitters its own pattern, but waveforms." + a.waveform + " has only " +
+                                         std::to_string(base->n_slots) + " slots (at most n_slots users never collide)");
             break;
           default:
             break;
@@ -979,7 +1000,7 @@ class Parser {
         t.access_index = static_cast<int>(i);
         t.start_s = a.scheme == AccessScheme::kTdm ? static_cast<double>(i) * a.slot_s : 0.0;
       }
-    } else {
+    } else if (!m.IsDefined()) {
       for (size_t i = 0; i < n_tx; ++i) {
         const std::string path = "transmitters[" + std::to_string(i) + "]";
         if (!Clean(path)) continue;
@@ -1052,7 +1073,7 @@ class Parser {
     MultipathSpec& mp = scene_->multipath;
     if (!m.IsMap() || !Clean("multipath")) return;
     mp.enabled = true;
-    mp.count = static_cast<int>(r_.Int(m, "multipath", "multipath", "count"));
+    mp.count = ToInt(r_.Int(m, "multipath", "multipath", "count"));
     mp.reflection = r_.Num(m, "multipath", "multipath", "reflection");
     mp.min_separation_s = r_.Num(m, "multipath", "multipath", "min_separation_s");
     mp.max_excess_delay_s = r_.Num(m, "multipath", "multipath", "max_excess_delay_s");
@@ -1125,12 +1146,15 @@ class Parser {
       }
       if (f > top) top = f, culprit = why;
     }
+    // A transducer's band model needs its centre (resonance) below Nyquist: a resonance above it
+    // cannot be represented. Its band edges do not count: a linear band model adds no frequency to
+    // the emission, and a wideband receiver (Saad's 10-70 kHz MEMS at fs = 117.5 kHz) must pass.
     auto transducer = [&](const std::string& name, const std::string& path) {
       auto it = s.transducers.find(name);
-      if (it == s.transducers.end() || it->second.upper_frequency_hz <= 0) return;
-      if (it->second.upper_frequency_hz > top) {
-        top = it->second.upper_frequency_hz;
-        culprit = path + " = " + name + ", whose band reaches it (" + it->second.path + ")";
+      if (it == s.transducers.end() || it->second.center_frequency_hz <= 0) return;
+      if (it->second.center_frequency_hz > top) {
+        top = it->second.center_frequency_hz;
+        culprit = path + " = " + name + ", its centre frequency (" + it->second.path + ")";
       }
     };
     for (size_t i = 0; i < s.transmitters.size(); ++i)
@@ -1209,7 +1233,7 @@ class Parser {
           es.refine = static_cast<Refine>(r_.Enum(e, pat, path, "refine"));
           es.earliest_peak = r_.OptNum(e, path, "earliest_peak");
           es.reference = static_cast<CorrelationReference>(r_.Enum(e, pat, path, "reference"));
-          es.window_samples = static_cast<int>(std::min<long long>(r_.Int(e, pat, path, "window_samples"), 1 << 30));
+          es.window_samples = ToInt(r_.Int(e, pat, path, "window_samples"));
           if (r_.Good(e, path, "window_samples") && record_samples > 0 && es.window_samples > record_samples) {
             Error(path + ".window_samples", "larger than the record (" + Fmt(std::ceil(record_samples)) +
                                                 " samples = duration_s x sample_rate_hz)");
@@ -1218,7 +1242,7 @@ class Parser {
         case EstimatorType::kFmcw:
           es.refine = static_cast<Refine>(r_.Enum(e, pat, path, "refine"));
           es.lowpass_factor = r_.Num(e, pat, path, "lowpass_factor");
-          es.zero_pad = static_cast<int>(std::min<long long>(r_.Int(e, pat, path, "zero_pad"), 1 << 20));
+          es.zero_pad = ToInt(r_.Int(e, pat, path, "zero_pad"));
           es.reference_shift_s = r_.Num(e, pat, path, "reference_shift_s");
           break;
         case EstimatorType::kTemplateXcorr:
@@ -1278,19 +1302,6 @@ class Parser {
       Error("positioning.architecture", "active positioning needs at least " + std::to_string(need) +
                                             " receivers (the anchors" + (tdoa ? ", with tdoa" : "") +
                                             "), the scene has " + std::to_string(s.receivers.size()));
-    }
-    if (p.architecture == Architecture::kPassive) {
-      for (size_t i = 0; i < s.transmitters.size(); ++i) {
-        if (s.transmitters[i].placement.type != PlacementType::kFixed)
-          Error("transmitters[" + std::to_string(i) + "].placement",
-                "transmitters are the fixed anchors in the passive architecture: give a fixed position_m");
-      }
-    } else if (p.architecture == Architecture::kActive) {
-      for (size_t i = 0; i < s.receivers.size(); ++i) {
-        if (s.receivers[i].placement.type != PlacementType::kFixed)
-          Error("receivers[" + std::to_string(i) + "].placement",
-                "receivers are the fixed anchors in the active architecture: give a fixed position_m");
-      }
     }
   }
 
@@ -1513,6 +1524,7 @@ int ValidateSceneFile(const std::string& path, const std::string& data_dir, std:
       }
     }
     if (!diags.ok()) {
+      diags.SortByLine();
       out << diags.Format();
       return 2;
     }

@@ -264,6 +264,10 @@ TEST_CASE("a wrong type is refused", "[scene]") {
   CHECK(e.Has(12, "propagation.model = image_sorce: not one of image_source | direct (did you mean image_source?)"));
   const Result m = Parse(Replace(22, "noise: 10"), "wrong_type_block");
   CHECK(m.Has(22, "noise = 10: wrong type: expected a block of keys"));
+  const Result elem = Parse(Replace(16, "  - {id: T2, position_m: [3, 1, 3.9], waveform: bsae}", Replace(15, "  - T1")),
+                            "wrong_type_element");
+  CHECK(elem.Has(15, "transmitters[0] = T1: wrong type: expected a block of keys"));
+  CHECK(elem.Has(16, "transmitters[1].waveform = bsae: no waveform of that name"));  // indices stay aligned
   const Result l = Parse(Replace(19, "", Replace(18, "receivers: R1")), "wrong_type_list");
   CHECK(l.Has(18, "receivers = R1: wrong type: expected a list of blocks"));
 }
@@ -341,10 +345,6 @@ TEST_CASE("placements: every position inside the room, one of position_m and pla
   REQUIRE(g.positions_m.size() == 6);
   CHECK(g.positions_m[1] == Vec3(2, 1, 1));  // x fastest
   CHECK(g.positions_m[3] == Vec3(1, 3, 1));
-  const Result anchor = Parse(Replace(15, "  - {id: T1, placement: {type: random, min_m: [1, 1, 1], max_m: [2, 2, 2]}, waveform: base}"),
-                              "placement_anchor");
-  CHECK(anchor.Has(15, "transmitters[0].placement = {type: random, min_m: [1, 1, 1], max_m: [2, 2, 2]}: transmitters are "
-                       "the fixed anchors in the passive architecture"));
   const Result facing = Parse(Replace(19, "  - {id: R1, position_m: [2.5, 3, 1.2], facing: [0, 0, 0]}"), "zero_facing");
   CHECK(facing.Has(19, "receivers[0].facing = [0, 0, 0]: a direction must not be the zero vector"));
 }
@@ -387,12 +387,12 @@ TEST_CASE("a sample rate below twice the highest frequency is refused", "[scene]
                  "waveforms.base.f_stop_hz): use at least 90000 Hz"));
   const Result ok = Parse(Replace(3, "sample_rate_hz: 90000"), "nyquist_rate");
   CHECK(ok.ok);
-  // The transducer's stated band counts too: pvdf60 reaches 62.5 kHz.
+  // The transducer's stated centre counts too: pvdf60 resonates at 60 kHz (its band edges do not count).
   const Result t = Parse(Replace(3, "sample_rate_hz: 100000",
                                  Replace(19, "  - {id: R1, position_m: [2.5, 3, 1.2], transducer: pvdf60}")),
                          "low_rate_transducer");
-  CHECK(t.Has(3, "sample_rate_hz = 100000: below twice the highest frequency the scene needs (62500 Hz, "
-                 "receivers[0].transducer = pvdf60"));
+  CHECK(t.Has(3, "sample_rate_hz = 100000: below twice the highest frequency the scene needs (60000 Hz, "
+                 "receivers[0].transducer = pvdf60, its centre frequency"));
   // f_stop above Nyquist (issue 3).
   const Result f = Parse(Replace(21, "  base: {type: chirp, f_start_hz: 35000, f_stop_hz: 600000, duration_s: 0.005}"),
                          "fstop_above_nyquist");
@@ -463,6 +463,14 @@ TEST_CASE("waveform parameters are checked", "[scene]") {
   REQUIRE(h.ok);
   CHECK(h.scene.waveforms.at("base").top_frequency_hz == 36000);
   CHECK(h.scene.waveforms.at("base").emission_duration_s == Approx(16 * 0.0022));
+  const Result u = Parse(Replace(21, "  base: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 16, n_hops: 16, "
+                                     "hop_duration_s: 0.0022, user: 16}"),
+                         "fhss_user");
+  CHECK(u.Has(21, "waveforms.base.user = 16: must be below n_slots = 16"));
+  const Result huge = Parse(Replace(21, "  base: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 1e15, "
+                                        "n_hops: 16, hop_duration_s: 0.0022}"),
+                            "fhss_huge");
+  CHECK(huge.Has(3, "sample_rate_hz = 1000000: below twice the highest frequency"));
   const Result f = Parse(Replace(21, "  base: {type: samples, file: missing.txt}"), "missing_samples");
   CHECK(f.Has(21, "waveforms.base.file = missing.txt: no such file beside the scene"));
   const Result g = Parse(Replace(21, "  base: {type: samples, file: chirp_samples.txt}"), "samples_in_data");
@@ -491,6 +499,12 @@ TEST_CASE("access assigns waveforms and start times, and refuses what does not f
   CHECK(overlap.Has(28, "access.slot_s = 0.001: shorter than the base emission (0.005 s): TDM slots would overlap"));
   const Result fh = Parse(text + "access: {scheme: fhss, waveform: base}\n", "access_fhss_on_chirp");
   CHECK(fh.Has(28, "access.scheme = fhss: needs an fhss base waveform, but access.waveform = base is a chirp"));
+  const Result few = Parse(Replace(21, "  base: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 2, n_hops: 16, "
+                                       "hop_duration_s: 0.0022}", text) +
+                               "access: {scheme: fhss, waveform: base}\n",
+                           "access_fhss_slots");
+  CHECK(few.Has(28, "access.scheme = fhss: fhss access gives each of the 3 transmitters its own pattern, but "
+                    "waveforms.base has only 2 slots"));
   const Result both = Parse(std::string(kBase) + "access: {scheme: simultaneous, waveform: base}\n", "access_and_waveform");
   CHECK(both.Has(15, "transmitters[0].waveform = base: set by access: (scheme simultaneous); remove it"));
 }
@@ -522,6 +536,33 @@ TEST_CASE("noise, multipath and estimator options are checked against the scene"
   CHECK(blank.Has(24, "estimators[0].blanking_s = 0.05: not shorter than the record"));
   const Result ep = Parse(Replace(24, "  - {name: cc, type: xcorr, earliest_peak: 1.5}"), "earliest_peak_range");
   CHECK(ep.Has(24, "estimators[0].earliest_peak = 1.5: must be in (0, 1]"));
+}
+
+TEST_CASE("empty transmitter or receiver lists are refused", "[scene]") {
+  std::string text = Replace(15, "", Replace(16, "", Replace(17, "", Replace(14, "transmitters: []"))));
+  text = Replace(25, "", text);  // no positioning: range_only needs no anchors
+  const Result r = Parse(text, "no_transmitters");
+  CHECK(r.Has(14, "transmitters = []: needs at least one transmitter"));
+  const Result rx = Parse(Replace(19, "", Replace(18, "receivers: []")), "no_receivers");
+  CHECK(rx.Has(18, "receivers = []: needs at least one receiver"));
+  const Result missing = Parse(Replace(19, "", Replace(18, "")), "missing_receivers");
+  CHECK(missing.Has(1, "receivers: missing required key"));
+}
+
+TEST_CASE("errors print in line order", "[scene]") {
+  const std::string file = TempPath("line_order");
+  {
+    std::ofstream f(file);
+    f << Replace(3, "sample_rate_hz: 80000", Replace(6, "  temprature_c: 20"));
+  }
+  std::ostringstream out;
+  CHECK(ValidateSceneFile(file, kDataDir, out) == 2);
+  const std::string printed = out.str();
+  INFO(printed);
+  const size_t a = printed.find(file + ":3:"), b = printed.find(file + ":6:");
+  REQUIRE(a != std::string::npos);
+  REQUIRE(b != std::string::npos);
+  CHECK(a < b);
 }
 
 TEST_CASE("positioning needs enough anchors", "[scene]") {
@@ -598,4 +639,77 @@ TEST_CASE("the default scene parses as documented", "[scene]") {
   // Default duration: three 5 ms members make a 15 ms emission, + diagonal / c + 1 ms.
   CHECK(s.duration_auto);
   CHECK(s.duration_s == Approx(0.015 + std::sqrt(9 + 9 + 6.25) / s.medium.resolved_speed_of_sound_m_s + 0.001));
+}
+
+TEST_CASE("a Pullano-like pulse-echo scene: tone burst, PVDF band, feedthrough, jitter, trajectory", "[scene]") {
+  Diagnostics d;
+  SceneDocument doc;
+  Scene s;
+  ParseOptions options;
+  options.data_dir = kDataDir;
+  REQUIRE(ReadSceneDocument(kDataDir + "/pullano_like.yaml", &doc, &d));
+  INFO(d.Format());
+  REQUIRE(ParseScene(doc, &s, &d, options));
+  const WaveformSpec& w = s.waveforms.at("burst10");
+  CHECK(w.type == WaveformType::kToneBurst);
+  CHECK(w.taper == Taper::kHann);
+  CHECK(w.emission_duration_s == Approx(10.0 / 60000));
+  const ReceiverSpec& r = s.receivers.at(0);
+  CHECK(r.feedthrough.enabled);
+  CHECK(r.feedthrough.gain == 0.05);
+  CHECK(r.feedthrough.delay_s == 2e-6);
+  CHECK(r.placement.type == PlacementType::kTrajectory);
+  REQUIRE(r.placement.positions_m.size() == 3);
+  CHECK(r.placement.positions_m[1].x() == 0.90125);
+  CHECK(r.position_m == Vec3(0.9, 1, 1));
+  CHECK(s.noise.mode == NoiseMode::kStd);
+  CHECK(s.noise.jitter_s == 1e-7);
+  REQUIRE(s.estimators.size() == 3);
+  CHECK(s.estimators[0].level_mode == ThresholdMode::kPeakFraction);
+  CHECK(s.estimators[1].reference == CorrelationReference::kFiltered);
+  CHECK(s.estimators[2].template_distance_m == 0.4);
+  CHECK(s.positioning.architecture == Architecture::kRangeOnly);
+  CHECK(s.TransmitterIndex("TX") == 0);
+  CHECK(s.ReceiverIndex("RX") == 0);
+  CHECK(s.ReceiverIndex("nope") == -1);
+  // Default duration: burst + max(diagonal / c, feedthrough delay) + 5 jitter + 1 ms.
+  const double c = CramerSpeedOfSound(22, 40, 101.325);
+  CHECK(s.medium.resolved_speed_of_sound_m_s == c);
+  CHECK(s.duration_s == Approx(10.0 / 60000 + std::sqrt(12.0) / c + 5e-7 + 0.001).epsilon(1e-12));
+  // The 60 kHz PVDF resonance needs at least 120 kHz.
+  std::string text = doc.text;
+  text.replace(text.find("sample_rate_hz: 1000000"), 23, "sample_rate_hz: 110000");
+  SceneDocument low;
+  Diagnostics d2;
+  REQUIRE(ReadSceneText(doc.path, text, &low, &d2));
+  CHECK_FALSE(ParseScene(low, &s, &d2, options));
+  CHECK(d2.Contains(doc.path + ":4: sample_rate_hz = 110000: below twice the highest frequency the scene needs "
+                    "(60000 Hz, "));
+}
+
+TEST_CASE("a Saad-like FHSS scene with a sweep validates at every point", "[scene]") {
+  std::ostringstream out;
+  CHECK(ValidateSceneFile(kDataDir + "/saad_like.yaml", kDataDir, out) == 0);
+  INFO(out.str());
+  CHECK(out.str().find("12 sweep points x 400 trials") != std::string::npos);
+  Diagnostics d;
+  SceneDocument doc;
+  Scene s;
+  ParseOptions options;
+  options.data_dir = kDataDir;
+  REQUIRE(ReadSceneDocument(kDataDir + "/saad_like.yaml", &doc, &d));
+  REQUIRE(ParseScene(doc, &s, &d, options));
+  CHECK(s.room.reflection[4] == 0.2);
+  CHECK(s.transmitters[0].placement.type == PlacementType::kRandom);
+  CHECK(s.transmitters[0].position_m == Vec3(2, 2, 1));  // the box centre
+  CHECK(s.access.scheme == AccessScheme::kFhss);
+  CHECK(s.transmitters[0].access_index == 0);
+  CHECK(s.noise.reference == SnrReference::kEmission);
+  CHECK(s.positioning.loss == Loss::kCauchy);
+  CHECK(s.estimators[2].window_samples == 400);
+  // max_order 3: (7)(18 + 6 + 3)/3 = 63 images per pair, 4 pairs.
+  CHECK(s.budget.images_per_pair == 63);
+  CHECK(s.budget.total_images == 252);
+  CHECK(s.sweep.mode == SweepMode::kGrid);
+  CHECK(s.sweep.keys == std::vector<std::string>{"noise.snr_db", "room.reflection"});
 }
