@@ -223,9 +223,10 @@ TEST_CASE("Saad 2011: earliest peak and PM > CC-INT > CC hold with the transmitt
   Replace(&text,
           "transmitters[0].position_m: [[0.002, 0.002, 0.002], [0.01, 0.01, 0.01], [0.05, 0.05, 0.05], [0.1, 0.1, 0.1], "
           "[0.25, 0.25, 0.25], [0.5, 0.5, 0.5], [1.0, 1.0, 1.0]]",
-          "transmitters[0].position_m: [[0.5, 0.5, 0.5], [0.1, 0.1, 0.1]]");
-  const auto points = RunScene("saad_corner", text, 150);
-  REQUIRE(points.size() == 2);
+          "transmitters[0].position_m: [[0.5, 0.5, 0.5], [0.1, 0.1, 0.1], [0.002, 0.002, 0.002]]");
+  // Catch runs the test case once per SECTION: run the scene once.
+  static const std::vector<PointResult> points = RunScene("saad_corner", text, 150);
+  REQUIRE(points.size() == 3);
   const double half_lambda = 343.0 / 36000.0 / 2;
   const PointResult& off = points[0];
   const PointResult& corner = points[1];
@@ -254,6 +255,22 @@ TEST_CASE("Saad 2011: earliest peak and PM > CC-INT > CC hold with the transmitt
     INFO("cc_ep beyond lambda/2: 0.5 m " << 100 * off_share << " %, 0.1 m " << 100 * corner_share << " %");
     CHECK(corner_share >= 0.2);
     CHECK(corner_share > 5 * off_share + 0.05);
+  }
+  SECTION("2 mm from the corner, CC-INT has Table V's kind of bias: RMSE >> sigma, no cycle slips") {
+    // The direct path and its seven corner images merge into one lobe ~2.5 mm behind the direct
+    // path (full run: CC-INT RMSE 2.54 mm, sigma 0.19 mm, 0 % beyond lambda/2).
+    const std::vector<double> err = RangeErrors(points[2], "cc_ep_int");
+    double sum = 0, sum2 = 0;
+    int n = 0;
+    for (double e : err)
+      if (std::isfinite(e)) sum += e, sum2 += e * e, ++n;
+    REQUIRE(n > 100);
+    const double mean = sum / n, sigma = std::sqrt(std::max(0.0, sum2 / n - mean * mean));
+    INFO("2 mm: cc_ep_int mean error " << mean * 1e3 << " mm, sigma " << sigma * 1e3 << " mm");
+    CHECK(mean > 1.0e-3);
+    CHECK(mean < 5.0e-3);
+    CHECK(sigma < 0.3 * mean);
+    CHECK(ShareBeyond(RangeErrors(points[2], "cc_ep"), half_lambda) < 0.03);
   }
 }
 
