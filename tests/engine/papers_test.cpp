@@ -234,7 +234,7 @@ TEST_CASE("Saad 2011: earliest peak and PM > CC-INT > CC hold with the transmitt
     const double cc = ShareBeyond(RangeErrors(off, "cc"), half_lambda);
     const double cc_ep = ShareBeyond(RangeErrors(off, "cc_ep"), half_lambda);
     INFO("beyond lambda/2 at 0.5 m: cc " << 100 * cc << " %, cc_ep " << 100 * cc_ep << " %");
-    CHECK(cc >= 0.04);  // the highest peak is a reflection for ~10 % of the positions
+    CHECK(cc >= 0.04);  // full run: the highest peak is a reflection for 13 % of the positions
     CHECK(cc_ep <= 0.25 * cc);
   }
   SECTION("PM beats CC-INT beats CC (median |error|)") {
@@ -245,7 +245,7 @@ TEST_CASE("Saad 2011: earliest peak and PM > CC-INT > CC hold with the transmitt
     const double cc = Median(Abs(RangeErrors(off, "cc_ep")));
     INFO("median |error| at 10 dB, 0.5 m: pm " << pm * 1e3 << " mm, cc_ep_int " << cc_int * 1e3 << " mm, cc_ep "
                                                << cc * 1e3 << " mm");
-    CHECK(pm < 0.7 * cc_int);  // full run (400): medians 0.06, 0.12, 0.72 mm
+    CHECK(pm < 0.7 * cc_int);  // full run (400 trials): medians 0.05, 0.13, 0.70 mm
     CHECK(cc_int < 0.6 * cc);
     CHECK(cc < 1.5e-3);  // about a quarter of the 2.9 mm sample step: no cycle slips
   }
