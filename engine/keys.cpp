@@ -189,8 +189,8 @@ std::vector<KeySpec> BuildTable() {
   add(Row("waveforms.*.duration_s", KeyType::kNumber).Unit("s").Range(Positive()).Required().When(kSweeps)
           .Meaning("Sweep length: the chirp; one period of fmcw; the base chirp of orthogonal_chirp (whose "
                    "members last n_members times as long)."));
-  add(Row("waveforms.*.law", KeyType::kEnum).Choices({"linear", "exponential"}).Default("linear")
-          .When({"chirp", "fmcw"}).Meaning("Sweep law of the instantaneous frequency."));
+  add(Row("waveforms.*.law", KeyType::kEnum).Choices({"linear", "exponential", "hyperbolic"}).Default("linear")
+          .When({"chirp", "fmcw"}).Meaning("Sweep law of the instantaneous frequency (waveforms/waveform.h gives each law's formula)."));
   add(Row("waveforms.*.n_periods", KeyType::kInteger).Range(AtLeast(2)).Default("2").When({"fmcw"})
           .Meaning("Periods of the chirp, without gaps (Laureti 3.3)."));
   add(Row("waveforms.*.n_members", KeyType::kInteger).Range(AtLeast(1)).Required().When({"orthogonal_chirp"})
@@ -534,8 +534,8 @@ const std::vector<std::string>& SceneRules() {
       "A transmitter and a receiver at fixed positions are at least 1 mm apart (kMinTransducerSeparationM).",
       "`facing` and `normal` are not zero vectors.",
       "A transducer name is `ideal` or a file data/transducers/<name>.txt (the data folder is a parameter "
-      "of the loader). A file may state `center_frequency_hz`, `bandwidth_hz` (-3 dB) and "
-      "`upper_frequency_hz` on lines `name: value` or `# name = value`; its centre frequency (the "
+      "of the loader). A file states `center_frequency_hz` and `bandwidth_hz` (-3 dB; resonant parts) or "
+      "`high_hz` (wideband parts) on lines `key value`; its centre frequency (the "
       "resonance its band model must represent) enters the sample-rate rule, its band edges do not (a "
       "linear band model adds no frequency to the emission).",
       "Without `access:` every transmitter names a waveform that exists under `waveforms:`; with `access:` "

@@ -4,6 +4,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "acoustics/medium.h"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -177,8 +179,8 @@ TEST_CASE("a valid scene parses, with every omitted key at the table's default",
 
 TEST_CASE("Cramer's speed of sound and the default duration", "[scene]") {
   // physics.md: 20 C dry 343.37 m/s; 20 C 50 % 343.99 m/s (101.325 kPa).
-  CHECK(CramerSpeedOfSound(20, 0, 101.325) == Approx(343.37).margin(0.01));
-  CHECK(CramerSpeedOfSound(20, 50, 101.325) == Approx(343.99).margin(0.01));
+  CHECK(acoustics::SpeedOfSoundCramer(20, 0, 101.325) == Approx(343.37).margin(0.01));
+  CHECK(acoustics::SpeedOfSoundCramer(20, 50, 101.325) == Approx(343.99).margin(0.01));
   const Result r = Parse(Replace(4, ""), "default_duration");
   INFO(r.Text());
   REQUIRE(r.ok);
@@ -673,7 +675,7 @@ TEST_CASE("a Pullano-like pulse-echo scene: tone burst, PVDF band, feedthrough, 
   CHECK(s.ReceiverIndex("RX") == 0);
   CHECK(s.ReceiverIndex("nope") == -1);
   // Default duration: burst + max(diagonal / c, feedthrough delay) + 5 jitter + 1 ms.
-  const double c = CramerSpeedOfSound(22, 40, 101.325);
+  const double c = acoustics::SpeedOfSoundCramer(22, 40, 101.325);
   CHECK(s.medium.resolved_speed_of_sound_m_s == c);
   CHECK(s.duration_s == Approx(10.0 / 60000 + std::sqrt(12.0) / c + 5e-7 + 0.001).epsilon(1e-12));
   // The 60 kHz PVDF resonance needs at least 120 kHz.
@@ -712,4 +714,26 @@ TEST_CASE("a Saad-like FHSS scene with a sweep validates at every point", "[scen
   CHECK(s.budget.total_images == 252);
   CHECK(s.sweep.mode == SweepMode::kGrid);
   CHECK(s.sweep.keys == std::vector<std::string>{"noise.snr_db", "room.reflection"});
+}
+
+TEST_CASE("the shipped transducer files are known, with what they state", "[scene]") {
+  Diagnostics d;
+  SceneDocument doc;
+  Scene s;
+  ParseOptions options;
+  options.data_dir = std::string(UPSIM_SOURCE_DIR) + "/data";
+  REQUIRE(ReadSceneText("inline.yaml", Replace(19, "  - {id: R1, position_m: [2.5, 3, 1.2], transducer: spm0204}",
+                                               Replace(15, "  - {id: T1, position_m: [1, 1, 3.9], transducer: ma40s4s, "
+                                                           "waveform: base}")),
+                        &doc, &d));
+  INFO(d.Format());
+  REQUIRE(ParseScene(doc, &s, &d, options));
+  for (const char* name : {"ideal", "ma40s4s", "pvdf60", "prowave_wide", "spm0204"}) {
+    INFO(name);
+    CHECK(s.transducers.count(name) == 1);
+  }
+  CHECK(s.transducers.at("ma40s4s").center_frequency_hz == 40000);
+  CHECK(s.transducers.at("pvdf60").center_frequency_hz == 60000);
+  CHECK(s.transducers.at("spm0204").center_frequency_hz == 0);  // wideband: no resonance
+  CHECK(s.transducers.at("spm0204").upper_frequency_hz == 70000);
 }
