@@ -486,7 +486,7 @@ def saad(args):
         for p in cp:
             pos = p.swept["transmitters[0].position_m"]
             off = _first_number(pos)
-            cells = ["%.2f" % off]
+            cells = ["%.3f" % off]
             for m in ("pm", "cc_ep_int", "cc_ep"):
                 r, s, b = rmse_std_bias_mm(saad_errors(p, m))
                 cells += [fmt(r, 3), fmt(s, 3), fmt(b, 3)]
