@@ -282,7 +282,11 @@ std::vector<KeySpec> BuildTable() {
                    "phase + minimum-variance search (Saad); fmcw: beat frequency (Laureti; with "
                    "reference_shift_s the modified scheme); template_xcorr: Pullano's template correlation."));
   add(Row("estimators[].blanking_s", KeyType::kNumber).Unit("s").Range(NonNegative()).Default("0")
-          .Meaning("Ignore the record before this time (pulse-echo crosstalk)."));
+          .Meaning("Smallest TOF searched, relative to each transmitter's start_s (skips pulse-echo crosstalk)."));
+  add(Row("estimators[].max_tof_s", KeyType::kNumber).Unit("s").Range(Positive())
+          .DefaultText("none: as far as the record")
+          .Meaning("Largest TOF searched, relative to each transmitter's start_s (e.g. keeps a TDM slot's "
+                   "estimate out of the next slot)."));
   add(Row("estimators[].level", KeyType::kNumber).Range(Positive()).Default("5").When({"threshold"})
           .Meaning("Threshold: a multiple of the noise floor, or a fraction (0, 1] of the maximum."));
   add(Row("estimators[].level_mode", KeyType::kEnum).Choices({"noise_floor", "peak_fraction"})
@@ -300,9 +304,9 @@ std::vector<KeySpec> BuildTable() {
           .When(kCorr).Meaning("Correlate with the emission, or with its transducer-filtered version."));
   add(Row("estimators[].envelope", KeyType::kBool).Default("false").When({"xcorr"})
           .Meaning("Pick the peak of the correlation envelope instead of the carrier peak."));
-  add(Row("estimators[].window_samples", KeyType::kInteger).Range(AtLeast(1)).Default("400").When({"phase_mvs"})
+  add(Row("estimators[].window_samples", KeyType::kInteger).Range(AtLeast(0)).Default("400").When({"phase_mvs"})
           .Meaning("Width of the minimum-variance search window around the correlation estimate (Saad: 401 "
-                   "candidates)."));
+                   "candidates); 0: the per-hop phase refinement alone, without the search."));
   add(Row("estimators[].lowpass_factor", KeyType::kNumber).Range(Positive()).Default("1.15").When({"fmcw"})
           .Meaning("Cut-off of the zero-phase low-pass after mixing, in units of the sweep bandwidth B "
                    "(Laureti: 1.15)."));

@@ -69,7 +69,9 @@ bool ToModuleWaveform(const Scene& scene, const WaveformSpec& w, wf::WaveformSpe
       f.n_hops = w.n_hops;
       f.hop_duration_s = w.hop_duration_s;
       f.pattern = w.pattern;
-      if (w.pattern.empty()) f.user = w.user;
+      // user only when the scene writes it: an fhss base of `access: {scheme: fhss}` must have none
+      // (the scheme gives user i to transmitter i).
+      if (w.pattern.empty() && scene.source.spots.count(base + ".user")) f.user = w.user;
       f.taper = ToTaper(w.taper);
       f.tukey_ratio = w.taper_ratio;
       f.amplitude = w.amplitude;
@@ -255,6 +257,7 @@ bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* 
     spec.name = s.name;
     positioning::TofSearchWindow window;
     window.min_tof_s = s.blanking_s;
+    if (s.max_tof_s) window.max_tof_s = *s.max_tof_s;
     switch (s.type) {
       case EstimatorType::kThreshold:
         spec.type = "threshold";
@@ -283,14 +286,14 @@ bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* 
         spec.phase_mvs.window_samples = s.window_samples;
         break;
       case EstimatorType::kFmcw:
-        spec.type = "fmcw";
+        spec.type = "fmcw";  // the beat spectrum has no TOF window: blanking_s and max_tof_s do not apply
         spec.fmcw.lowpass_cutoff_factor = s.lowpass_factor;
         spec.fmcw.zero_pad_factor = s.zero_pad;
         spec.fmcw.reference_shift_s = s.reference_shift_s;
         spec.fmcw.refine = ToRefine(s.refine);
         break;
       case EstimatorType::kTemplateXcorr:
-        spec.type = "template_xcorr";
+        spec.type = "template_xcorr";  // its windows come from the template (tof_template.h)
         spec.template_xcorr.refine = ToRefine(s.refine);
         break;
     }

@@ -1220,6 +1220,9 @@ class Parser {
       es.type = static_cast<EstimatorType>(r_.Enum(e, pat, path, "type"));
       const bool typed = r_.Good(e, path, "type");
       es.blanking_s = r_.Num(e, pat, path, "blanking_s");
+      es.max_tof_s = r_.OptNum(e, path, "max_tof_s");
+      if (es.max_tof_s && r_.Good(e, path, "max_tof_s") && *es.max_tof_s <= es.blanking_s)
+        Error(path + ".max_tof_s", "must be above blanking_s = " + Fmt(es.blanking_s) + " s");
       switch (es.type) {
         case EstimatorType::kThreshold:
           es.level = r_.Num(e, pat, path, "level");

@@ -211,7 +211,8 @@ enum class CorrelationReference { kEmission, kFiltered };
 struct EstimatorSpec {
   std::string name;
   EstimatorType type = EstimatorType::kXcorr;
-  double blanking_s = 0;  // all types: ignore the record before this time
+  double blanking_s = 0;              // all types: smallest TOF searched
+  std::optional<double> max_tof_s;    // all types: largest TOF searched (unset: the record)
   // threshold
   double level = 5;
   ThresholdMode level_mode = ThresholdMode::kNoiseFloor;
