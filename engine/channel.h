@@ -8,8 +8,9 @@
 //     energy of the noise-free record y and of the noise record e over the whole record of N
 //     samples: sigma^2 = EN(y) / (N 10^(snr/10)).
 //   * snr_db, reference emission: the mean power of the noise-free record over the samples
-//     where the direct arrivals are (from the earliest direct arrival to the end of the latest
-//     one, over all transmitters) over sigma^2: sigma^2 = P_window / 10^(snr/10).
+//     where the direct arrivals are (the union, over transmitters, of each one's direct arrival:
+//     start_s + d/c to the end of its emission + d/c; silent gaps between TDM slots excluded)
+//     over sigma^2: sigma^2 = P_window / 10^(snr/10).
 // Either way sigma is fixed per receiver and sweep point (it does not vary per trial), and
 // the engine records it with 2E/N0 = sum s^2 / sigma^2 per link.
 //

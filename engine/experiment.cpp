@@ -138,8 +138,10 @@ class PointRunner {
     n_targets_ = arch_ == Architecture::kPassive ? n_rx_ : arch_ == Architecture::kActive ? n_tx_ : 0;
   }
 
-  PointResult Run(Progress* progress, int n_points) {
-    const auto t0 = std::chrono::steady_clock::now();
+  // Geometries of every trial and every estimator (templates included). Throws UpsimError when an
+  // estimator refuses its set-up: RunExperiment calls it for every point before any work.
+  void Setup() {
+    if (setup_) return;
     // Geometries of every trial.
     geometry_of_trial_.resize(n_trials_);
     std::map<Geometry, int> ids;
@@ -149,11 +151,18 @@ class PointRunner {
       if (inserted) geometries_.push_back(g);
       geometry_of_trial_[n] = it->second;
     }
-    const bool one_geometry = geometries_.size() == 1;
     clean_.assign(geometries_.size(), nullptr);
-
-    PointResult r = Allocate(one_geometry);
+    figures_.assign(geometries_.size(), LinkFigures{});
     BuildEstimators();
+    BuildTemplates();
+    setup_ = true;
+  }
+
+  PointResult Run(Progress* progress, int n_points) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Setup();
+    const bool one_geometry = geometries_.size() == 1;
+    PointResult r = Allocate(one_geometry);
 
     for (std::int64_t begin = 0; begin < n_trials_; begin += block_) {
       const std::int64_t end = std::min<std::int64_t>(n_trials_, begin + block_);
@@ -170,9 +179,11 @@ class PointRunner {
       for (int g : needed)
         if (!clean_[g]) missing.push_back(g);
 #pragma omp parallel for schedule(dynamic, 1)
-      for (int i = 0; i < static_cast<int>(missing.size()); ++i)
+      for (int i = 0; i < static_cast<int>(missing.size()); ++i) {
         clean_[missing[i]] = std::make_shared<CleanData>(Render(geometries_[missing[i]]));
-      if (begin == 0) BuildTemplates();
+        const CleanData& c = *clean_[missing[i]];
+        figures_[missing[i]] = LinkFigures{c.sigma, c.two_e_over_n0, c.crlb_carrier_s, c.crlb_envelope_s, true};
+      }
 #pragma omp parallel for schedule(dynamic, 4)
       for (std::int64_t n = begin; n < end; ++n) RunTrial(n, &r);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -216,6 +227,12 @@ class PointRunner {
       sensors[i].transducer = plan_.receivers[i].transducer;
     }
     acoustics::Propagator prop(plan_.propagation, emitters, sensors);
+    std::unique_ptr<acoustics::Propagator> direct;  // the direct paths alone, for random echoes
+    if (scene_.multipath.enabled && plan_.propagation.model != acoustics::PropagationModel::kDirect) {
+      acoustics::PropagationOptions o = plan_.propagation;
+      o.model = acoustics::PropagationModel::kDirect;
+      direct = std::make_unique<acoustics::Propagator>(o, emitters, sensors);
+    }
     CleanData c;
     const int L = n_rx_ * n_tx_;
     c.links.assign(n_rx_, std::vector<Signal>(n_tx_));
@@ -240,8 +257,10 @@ class PointRunner {
       }
       AddFeedthrough(rx, &rec);
       if (scene_.multipath.enabled) {
+        // Echoes copy the direct path only (channel.h), not the room's own images.
         c.echo_sources.emplace_back();
-        for (int tx = 0; tx < n_tx_; ++tx) c.echo_sources.back().push_back(Trim(c.links[rx][tx], 1e-12));
+        for (int tx = 0; tx < n_tx_; ++tx)
+          c.echo_sources.back().push_back(Trim(direct ? direct->RenderLink(rx, tx) : c.links[rx][tx], 1e-12));
       }
       c.sigma[rx] = NoiseSigma(rx, rec, c);
       for (int tx = 0; tx < n_tx_; ++tx) {
@@ -332,19 +351,29 @@ class PointRunner {
   }
 
   double NoiseSigma(int rx, const Signal& rec, const CleanData& c) const {
-    const NoiseSpec& n = scene_.noise;
-    if (n.mode == NoiseMode::kStd) return n.std;
-    if (n.mode != NoiseMode::kSnr) return 0.0;
-    if (n.reference == SnrReference::kRecord) return NoiseSigmaForSnr(rec, n.snr_db);
-    double begin = std::numeric_limits<double>::infinity(), end = 0;
+    const NoiseSpec& noise = scene_.noise;
+    if (noise.mode == NoiseMode::kStd) return noise.std;
+    if (noise.mode != NoiseMode::kSnr) return 0.0;
+    if (noise.reference == SnrReference::kRecord) return NoiseSigmaForSnr(rec, noise.snr_db);
+    // The samples of every transmitter's own direct arrival (their union): silent gaps between
+    // TDM slots do not count as signal.
+    const double fs = plan_.sample_rate_hz;
+    const int n = static_cast<int>(rec.samples.size());
+    std::vector<char> in(n, 0);
     for (int tx = 0; tx < n_tx_; ++tx) {
       const Signal& e = plan_.transmitters[tx].emission;
-      begin = std::min(begin, e.start_s + c.tof_s[rx * n_tx_ + tx]);
-      end = std::max(end, e.end_s() + c.tof_s[rx * n_tx_ + tx]);
+      const int b = std::clamp(static_cast<int>(std::floor((e.start_s + c.tof_s[rx * n_tx_ + tx]) * fs)), 0, n);
+      const int f = std::clamp(static_cast<int>(std::ceil((e.end_s() + c.tof_s[rx * n_tx_ + tx]) * fs)), 0, n);
+      std::fill(in.begin() + b, in.begin() + f, 1);
     }
-    const double fs = plan_.sample_rate_hz;
-    return NoiseSigmaForSnr(rec, n.snr_db, static_cast<int>(std::floor(begin * fs)),
-                            static_cast<int>(std::ceil(end * fs)));
+    double energy = 0;
+    int count = 0;
+    for (int i = 0; i < n; ++i)
+      if (in[i]) {
+        energy += rec.samples[i] * rec.samples[i];
+        ++count;
+      }
+    return count > 0 ? std::sqrt(energy / count / DbToPower(noise.snr_db)) : 0.0;
   }
 
   PointResult Allocate(bool one_geometry) {
@@ -360,9 +389,9 @@ class PointRunner {
     r.truth_tof_s.assign(links, kNaN);
     r.truth_distance_m.assign(links, kNaN);
     if (n_targets_ > 0) r.truth_position_m.assign(static_cast<std::size_t>(n_trials_) * n_targets_ * 3, kNaN);
-    for (const auto& spec : plan_.estimators) {
+    for (const auto& ep : plan_.estimators) {
       EstimatorResult e;
-      e.name = spec.name;
+      e.name = ep.name;
       e.tof_s.assign(links, kNaN);
       e.status.assign(links, static_cast<std::int32_t>(positioning::TofStatus::kInvalidInput));
       if (n_targets_ > 0) {
@@ -383,31 +412,45 @@ class PointRunner {
     estimators_.assign(plan_.estimators.size(), {});
     for (size_t e = 0; e < plan_.estimators.size(); ++e) {
       estimators_[e].assign(n_rx_, std::vector<std::shared_ptr<positioning::TofEstimator>>(n_tx_));
-      if (plan_.estimators[e].type == "template_xcorr") continue;  // BuildTemplates
+      const EstimatorPlan& ep = plan_.estimators[e];
+      if (ep.type == "template_xcorr") continue;  // BuildTemplates
       for (int tx = 0; tx < n_tx_; ++tx) {
         std::string error;
         std::shared_ptr<positioning::TofEstimator> est = positioning::MakeTofEstimator(
-            plan_.estimators[e], plan_.references[e][tx], plan_.record_samples, plan_.sample_rate_hz, &error);
-        if (!est) throw UpsimError("estimator " + plan_.estimators[e].name + ": " + error);
+            ep.specs[tx], ep.references[tx], plan_.record_samples, plan_.sample_rate_hz, &error);
+        if (!est) throw UpsimError("estimator " + ep.name + ": " + error);
         for (int rx = 0; rx < n_rx_; ++rx) estimators_[e][rx][tx] = est;
       }
     }
   }
 
-  // template_xcorr: the template is the noise-free record of trial 0, its TOF the true one there.
+  // template_xcorr: the template of link (rx, tx) is the noise-free record with trial 0's geometry
+  // but receiver rx moved along the line from transmitter tx to template_distance_m from it (a
+  // calibration at a known distance); its template TOF is the true TOF of that record. The pulse
+  // window is the feedthrough's place (never before t = 0); the echo window is automatic.
   void BuildTemplates() {
     for (size_t e = 0; e < plan_.estimators.size(); ++e) {
-      if (plan_.estimators[e].type != "template_xcorr") continue;
-      const CleanData& c = *clean_[geometry_of_trial_[0]];
+      const EstimatorPlan& ep = plan_.estimators[e];
+      if (ep.type != "template_xcorr") continue;
       for (int rx = 0; rx < n_rx_; ++rx)
         for (int tx = 0; tx < n_tx_; ++tx) {
-          positioning::TofEstimatorSpec spec = plan_.estimators[e];
+          Geometry g = geometries_[geometry_of_trial_[0]];
+          const Vec3 axis = g.rx[rx] - g.tx[tx];
+          if (ep.template_distance_m > 0 && axis.norm() > 0)
+            g.rx[rx] = g.tx[tx] + axis.normalized() * ep.template_distance_m;
+          const CleanData c = Render(g);
+          positioning::TofEstimatorSpec spec = ep.specs[tx];
           spec.template_xcorr.template_record = c.records[rx];
           spec.template_xcorr.template_tof_s = c.tof_s[rx * n_tx_ + tx];
+          const Signal& ref = ep.references[tx];
+          const double guard = spec.template_xcorr.window_guard * ref.duration_s();
+          const double delay = scene_.receivers[rx].feedthrough.enabled ? scene_.receivers[rx].feedthrough.delay_s : 0;
+          spec.template_xcorr.pulse_start_s = std::max(0.0, ref.start_s + delay - guard);
+          spec.template_xcorr.pulse_end_s = ref.end_s() + delay + guard;
           std::string error;
-          std::shared_ptr<positioning::TofEstimator> est = positioning::MakeTofEstimator(
-              spec, plan_.references[e][tx], plan_.record_samples, plan_.sample_rate_hz, &error);
-          if (!est) throw UpsimError("estimator " + spec.name + ": " + error);
+          std::shared_ptr<positioning::TofEstimator> est =
+              positioning::MakeTofEstimator(spec, ref, plan_.record_samples, plan_.sample_rate_hz, &error);
+          if (!est) throw UpsimError("estimator " + ep.name + ": " + error);
           estimators_[e][rx][tx] = est;
         }
     }
@@ -516,19 +559,13 @@ class PointRunner {
     L.trials = one_geometry ? 1 : static_cast<int>(n_trials_);
     const int links = n_rx_ * n_tx_;
     for (int n = 0; n < L.trials; ++n) {
-      // Trials of one geometry share the figures; recompute cheaply from the stored ones.
-      const int gid = geometry_of_trial_[n];
-      const CleanData* c = clean_[gid].get();
-      std::unique_ptr<CleanData> tmp;
-      if (!c) {
-        tmp = std::make_unique<CleanData>(Render(geometries_[gid]));
-        c = tmp.get();
-      }
+      const LinkFigures& f = figures_[geometry_of_trial_[n]];  // kept when the geometry was rendered
+      if (!f.set) throw UpsimError("internal: link figures of a geometry that was never rendered");
       for (int l = 0; l < links; ++l) {
-        L.sigma.push_back(c->sigma[l / n_tx_]);
-        L.two_e_over_n0.push_back(c->two_e_over_n0[l]);
-        L.crlb_carrier_s.push_back(c->crlb_carrier_s[l]);
-        L.crlb_envelope_s.push_back(c->crlb_envelope_s[l]);
+        L.sigma.push_back(f.sigma[l / n_tx_]);
+        L.two_e_over_n0.push_back(f.two_e_over_n0[l]);
+        L.crlb_carrier_s.push_back(f.crlb_carrier_s[l]);
+        L.crlb_envelope_s.push_back(f.crlb_envelope_s[l]);
       }
     }
   }
@@ -550,6 +587,13 @@ class PointRunner {
   std::vector<Geometry> geometries_;
   std::vector<int> geometry_of_trial_;
   std::vector<std::shared_ptr<CleanData>> clean_;
+  // The per-link figures of every geometry (small), kept after its noise-free records are dropped.
+  struct LinkFigures {
+    std::vector<double> sigma, two_e_over_n0, crlb_carrier_s, crlb_envelope_s;
+    bool set = false;
+  };
+  std::vector<LinkFigures> figures_;
+  bool setup_ = false;
   acoustics::FractionalDelayKernel kernel_;  // made once: every delayed copy of the point uses it
   bool pulse_echo_ = false;                  // reflectors present: truth is the first echo
   std::vector<std::vector<Signal>> filtered_;  // [rx][tx] emission through both band models
@@ -571,6 +615,21 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
     std::vector<PreparedPoint>& points = prepared.points;
     const Scene& first = points[0].scene;
     const std::uint64_t seed = options.seed.value_or(first.seed);
+
+    // Every estimator of every point is built once before any work, so that a set-up an estimator
+    // refuses (e.g. a template window outside its record) is a refusal (exit 2), not a failure
+    // half-way through the run.
+    for (size_t k = 0; k < points.size(); ++k) {
+      try {
+        const std::int64_t trials = options.trials ? *options.trials : points[k].scene.trials;
+        PointRunner check(points[k], static_cast<int>(k), options.seed.value_or(points[0].scene.seed), trials, 1);
+        check.Setup();
+      } catch (const UpsimError& e) {
+        err << options.scene_path << ": sweep point " << k << (points[k].sweep.overrides.empty() ? "" : " (" + points[k].sweep.Label() + ")")
+            << ": " << e.what() << "\n";
+        return 2;
+      }
+    }
 
     // 2. The record.
     RecordHeader header;

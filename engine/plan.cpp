@@ -249,7 +249,10 @@ bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* 
   if (!p.transmitters.empty() && p.transmitters[0].nominal_center_hz > 0)
     p.wavelength_m = p.speed_of_sound_m_s / p.transmitters[0].nominal_center_hz;
 
-  // Estimators: one spec per scene entry; one reference per transmitter.
+  // Estimators: one spec and one reference per scene entry and transmitter.
+  double tdm_slot_s = 0.0;
+  if (scene.access.enabled && scene.access.scheme == AccessScheme::kTdm && p.transmitters.size() > 1)
+    tdm_slot_s = p.transmitters[1].emission.start_s - p.transmitters[0].emission.start_s;
   for (size_t e = 0; e < scene.estimators.size(); ++e) {
     const EstimatorSpec& s = scene.estimators[e];
     const std::string key = "estimators[" + std::to_string(e) + "]";
@@ -297,26 +300,34 @@ bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* 
         spec.template_xcorr.refine = ToRefine(s.refine);
         break;
     }
-    std::vector<Signal> refs;
+    EstimatorPlan ep;
+    ep.name = s.name;
+    ep.type = spec.type;
+    ep.template_distance_m = s.template_distance_m;
     for (int i = 0; i < static_cast<int>(p.transmitters.size()); ++i) {
       const TransmitterPlan& tp = p.transmitters[i];
+      positioning::TofEstimatorSpec& tx_spec = ep.specs.emplace_back(spec);
+      if (tdm_slot_s > 0 && !s.max_tof_s) {
+        tx_spec.xcorr.window.max_tof_s = tdm_slot_s;
+        tx_spec.threshold.window.max_tof_s = tdm_slot_s;
+        tx_spec.phase_mvs.xcorr.window.max_tof_s = tdm_slot_s;
+      }
       // Options that come from the transmitter's waveform.
       if (s.type == EstimatorType::kPhaseMvs) {
         const auto* fhss = std::get_if<wf::FhssSpec>(&tp.spec);
         // ParseScene refuses phase_mvs on other waveform types (scene.cpp).
         if (!fhss) throw UpsimError("BuildPointPlan: phase_mvs on a " + wf::TypeName(tp.spec) + " emission");
-        spec.phase_mvs.hops.clear();
         for (const auto& h : wf::HopSchedule(*fhss))
-          spec.phase_mvs.hops.push_back(positioning::PhaseHop{h.start_s, h.duration_s, h.frequency_hz});
+          tx_spec.phase_mvs.hops.push_back(positioning::PhaseHop{h.start_s, h.duration_s, h.frequency_hz});
       }
       if (s.type == EstimatorType::kFmcw) {
         const auto* fmcw = std::get_if<wf::FmcwSpec>(&tp.spec);
         // ParseScene refuses fmcw on other waveform types (scene.cpp).
         if (!fmcw) throw UpsimError("BuildPointPlan: fmcw on a " + wf::TypeName(tp.spec) + " emission");
-        spec.fmcw.f_start_hz = fmcw->chirp.f_start_hz;
-        spec.fmcw.f_stop_hz = fmcw->chirp.f_stop_hz;
-        spec.fmcw.period_s = fmcw->chirp.duration_s;
-        spec.fmcw.n_periods = fmcw->n_periods;
+        tx_spec.fmcw.f_start_hz = fmcw->chirp.f_start_hz;
+        tx_spec.fmcw.f_stop_hz = fmcw->chirp.f_stop_hz;
+        tx_spec.fmcw.period_s = fmcw->chirp.duration_s;
+        tx_spec.fmcw.n_periods = fmcw->n_periods;
       }
       Signal ref = tp.emission;
       if (s.reference == CorrelationReference::kFiltered && !p.receivers.empty())
@@ -324,13 +335,12 @@ bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* 
       // template_xcorr gets its template in the trial loop; check the rest now.
       if (s.type != EstimatorType::kTemplateXcorr) {
         std::string err;
-        auto est = positioning::MakeTofEstimator(spec, ref, p.record_samples, p.sample_rate_hz, &err);
+        auto est = positioning::MakeTofEstimator(tx_spec, ref, p.record_samples, p.sample_rate_hz, &err);
         if (!est) scene.ReportError(key, err, diags);
       }
-      refs.push_back(std::move(ref));
+      ep.references.push_back(std::move(ref));
     }
-    p.estimators.push_back(spec);
-    p.references.push_back(std::move(refs));
+    p.estimators.push_back(std::move(ep));
   }
   if (diags->errors().size() != errors_before) return false;
   *plan = std::move(p);

@@ -14,8 +14,12 @@
 //     the first receiver's model is used).
 //   * phase_mvs takes its hops from the transmitter's FHSS waveform; fmcw its period and band
 //     from the transmitter's fmcw waveform (ParseScene refuses either on another waveform type).
-//   * template_xcorr's template record is the noise-free record of trial 0 of the point, and its
-//     template TOF the true direct-path TOF there (a calibration at a known distance).
+//   * template_xcorr's template record is a noise-free record with the receiver moved along the
+//     line from the transmitter to template_distance_m (a calibration at a known distance), and
+//     its template TOF the true TOF there (engine/experiment.cpp).
+//   * With `access: {scheme: tdm}` every estimator's search window ends one slot after its own
+//     transmitter's start (unless max_tof_s says otherwise), so that a link never takes the next
+//     slot's emission for its own.
 #pragma once
 
 #include <memory>
@@ -43,6 +47,16 @@ struct ReceiverPlan {
   acoustics::TransducerModel transducer;
 };
 
+// One entry of `estimators:`: a spec and a reference per transmitter (options that come from a
+// transmitter's waveform, such as FHSS hops or the FMCW band, differ between transmitters).
+struct EstimatorPlan {
+  std::string name;
+  std::string type;                                  // positioning::TofEstimatorTypes()
+  std::vector<positioning::TofEstimatorSpec> specs;  // per transmitter
+  std::vector<Signal> references;                    // per transmitter
+  double template_distance_m = 0.0;                  // template_xcorr: the calibrated distance
+};
+
 struct PointPlan {
   double sample_rate_hz = 0.0;
   int record_samples = 0;
@@ -50,9 +64,7 @@ struct PointPlan {
   acoustics::PropagationOptions propagation;
   std::vector<TransmitterPlan> transmitters;
   std::vector<ReceiverPlan> receivers;
-  std::vector<positioning::TofEstimatorSpec> estimators;  // template_xcorr's template set later
-  // Per estimator and transmitter: the reference signal the estimator correlates with.
-  std::vector<std::vector<Signal>> references;
+  std::vector<EstimatorPlan> estimators;  // template_xcorr's template is set by the trial loop
   double wavelength_m = 0.0;  // c / centre frequency of the first transmitter (for thresholds)
 };
 

@@ -293,3 +293,69 @@ sweep: {grid: {positioning.method: [toa, tdoa]}}
     CHECK(*std::max_element(xs.begin(), xs.end()) - *std::min_element(xs.begin(), xs.end()) > 0.3);
   }
 }
+
+TEST_CASE("Each transmitter gets its own estimator options and TDM slots stay apart", "[experiment]") {
+  // Two FHSS users in their own time slots (user 0 at t = 0, user 5 at 50 ms): phase_mvs must use
+  // each transmitter's own hops. Three chirp transmitters in TDM: each link's search ends one slot
+  // after its own start, so no link takes the next slot's chirp.
+  const char* fhss = R"(upsim: 1
+name: per_tx
+sample_rate_hz: 250000
+duration_s: 0.1
+room: {size_m: [4, 4, 3], reflection: 0}
+propagation: {model: direct}
+transmitters:
+  - {id: T1, position_m: [0.5, 0.5, 2.5], transducer: ideal, waveform: u0, start_s: 0}
+  - {id: T2, position_m: [3.5, 0.5, 2.5], transducer: ideal, waveform: u5, start_s: 0.05}
+receivers:
+  - {id: R1, position_m: [2, 2, 1], transducer: ideal}
+waveforms:
+  u0: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 16, n_hops: 16, hop_duration_s: 0.0022, user: 0}
+  u5: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 16, n_hops: 16, hop_duration_s: 0.0022, user: 5}
+noise: {snr_db: 30}
+estimators:
+  - {name: pm, type: phase_mvs, window_samples: 100, max_tof_s: 0.03}
+positioning: {architecture: range_only}
+trials: 4
+)";
+  RunOptions o = Options(WriteScene("per_tx_fhss.yaml", fhss), TempPath("per_tx_fhss.h5"));
+  REQUIRE(Run(o) == 0);
+  PointResult p = RecordReader::Open(o.output_path).ReadPoint(0);
+  for (size_t l = 0; l < p.truth_tof_s.size(); ++l) {
+    INFO("link " << l);
+    REQUIRE(p.estimators[0].status[l] == 0);
+    CHECK(std::abs(p.estimators[0].tof_s[l] - p.truth_tof_s[l]) < 0.5e-6);  // well below a carrier period (31 us)
+  }
+
+  const char* tdm = R"(upsim: 1
+name: tdm
+sample_rate_hz: 500000
+room: {size_m: [4, 4, 3], reflection: 0}
+propagation: {model: direct}
+transmitters:
+  - {id: T1, position_m: [0.5, 0.5, 2.9], transducer: ideal}
+  - {id: T2, position_m: [3.5, 0.5, 2.9], transducer: ideal}
+  - {id: T3, position_m: [2.0, 3.5, 2.9], transducer: ideal}
+receivers:
+  - {id: R1, position_m: [2, 2, 1], transducer: ideal}
+waveforms:
+  base: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}
+access: {scheme: tdm, waveform: base, slot_s: 0.012}
+noise: {snr_db: 10, reference: emission}
+estimators:
+  - {name: cc, type: xcorr, refine: parabolic}
+positioning: {architecture: passive}
+trials: 20
+)";
+  o = Options(WriteScene("tdm.yaml", tdm), TempPath("tdm.h5"));
+  REQUIRE(Run(o) == 0);
+  p = RecordReader::Open(o.output_path).ReadPoint(0);
+  for (size_t l = 0; l < p.truth_tof_s.size(); ++l) {
+    INFO("link " << l);
+    CHECK(std::abs(p.estimators[0].tof_s[l] - p.truth_tof_s[l]) < 1e-6);
+  }
+  // The emission reference counts each slot's own arrival only: the three links share one sigma
+  // and their 2E/N0 (same chirp, nearly the same path length) is within a factor 2 of each other.
+  REQUIRE(p.links.two_e_over_n0.size() == 3u);
+  for (double v : p.links.two_e_over_n0) CHECK(v > 0.5 * p.links.two_e_over_n0[0]);
+}
