@@ -650,12 +650,19 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
                                                                             : "none";
     header.geometry = geo;
     std::unique_ptr<RecordWriter> writer;
-    if (options.resume) {
-      writer = std::make_unique<RecordWriter>(RecordWriter::OpenForResume(options.output_path, header));
-    } else {
-      RecordWriterOptions wo;
-      wo.force = options.force;
-      writer = std::make_unique<RecordWriter>(RecordWriter::Create(options.output_path, header, wo));
+    // Refusals of the output (an existing file without --force, a resume of another scene, seed or
+    // --trials) come before any work: exit 2.
+    try {
+      if (options.resume) {
+        writer = std::make_unique<RecordWriter>(RecordWriter::OpenForResume(options.output_path, header));
+      } else {
+        RecordWriterOptions wo;
+        wo.force = options.force;
+        writer = std::make_unique<RecordWriter>(RecordWriter::Create(options.output_path, header, wo));
+      }
+    } catch (const UpsimError& e) {
+      err << "upsim run: " << e.what() << "\n";
+      return 2;
     }
 
     if (options.threads > 0) omp_set_num_threads(options.threads);

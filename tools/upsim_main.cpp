@@ -1,5 +1,6 @@
 // upsim: the command line. Thin: each subcommand parses its flags and calls engine/commands.h.
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <iostream>
 
 #include "engine/commands.h"
@@ -29,12 +30,12 @@ int main(int argc, char** argv) {
 
   RunCmdOptions run;
   int trials = -1;
-  long long seed = -1;
+  std::uint64_t seed = 0;
   auto* run_cmd = app.add_subcommand("run", "run the experiment of a scene into an HDF5 record");
   run_cmd->add_option("scene", run.scene_path, "scene file")->required();
   run_cmd->add_option("-o,--output", run.output_path, "output HDF5 file")->required();
   run_cmd->add_option("--trials", trials, "trials per point (overrides the scene)")->check(CLI::PositiveNumber);
-  run_cmd->add_option("--seed", seed, "seed (overrides the scene)")->check(CLI::NonNegativeNumber);
+  auto* seed_opt = run_cmd->add_option("--seed", seed, "seed, 0 .. 2^64 - 1 (overrides the scene)");
   run_cmd->add_option("--threads", run.threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
   run_cmd->add_flag("--resume", run.resume, "finish an interrupted run of the same scene and seed");
   run_cmd->add_flag("--force", run.force, "overwrite an existing output file");
@@ -59,7 +60,11 @@ int main(int argc, char** argv) {
   if (*wf_cmd) return CmdWaveform(wf, std::cout, std::cerr);
   if (*run_cmd) {
     if (trials > 0) run.trials = trials;
-    if (seed >= 0) run.seed = static_cast<std::uint64_t>(seed);
+    if (seed_opt->count() > 0) run.seed = seed;
+    if (run.resume && run.force) {
+      std::cerr << "upsim run: --resume and --force contradict each other (finish the file, or replace it)\n";
+      return 2;
+    }
     return CmdRun(run, std::cout, std::cerr);
   }
   if (*inspect) return CmdInspect(record, json, std::cout, std::cerr);

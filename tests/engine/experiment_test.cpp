@@ -146,7 +146,10 @@ TEST_CASE("A run never overwrites an existing record unless forced", "[experimen
   o.stop_after_points = 0;
   REQUIRE(Run(o) == 0);
   o.force = false;
-  CHECK(Run(o) == 1);
+  CHECK(Run(o) == 2);  // refused before any work
+  o.resume = true;
+  o.trials = 3;  // a resume with other --trials is refused too
+  CHECK(Run(o) == 2);
 }
 
 TEST_CASE("A refused scene exits 2 before creating the output", "[experiment]") {
