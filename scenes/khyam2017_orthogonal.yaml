@@ -18,7 +18,7 @@
 #     amplitude 0.7 relative to it, excess delays uniform in [1/B, max_excess_delay_s], all paths
 #     > 1/B = 0.1 ms apart. max_excess_delay_s = T_c = 5 ms here; khyam2017_orthogonal_delays.yaml
 #     sweeps it. The README's headline (random point reflectors in the room, 1/path spreading) needs
-#     an engine feature (see docs_reproduction.md). No room reflections (propagation: direct).
+#     an engine feature (see README.md "Reproducing the papers"). No room reflections (propagation: direct).
 #  2. Correlation: linear (zero-padded) matched filter against the full 15 ms member.
 #  3. Earliest peak (0.7) on the correlation envelope, arrival on the carrier crest of that lobe;
 #     refine none (Khyam uses no sub-sample interpolation); cc_ep_par adds the parabola for context.

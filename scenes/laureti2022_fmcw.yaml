@@ -26,7 +26,7 @@
 #     4 ms period, 250 Hz bins) -- the engine's estimator fixes this (positioning/tof_fmcw.h); the
 #     README's recommended 8 ms DFT is not available (zero_pad only interpolates the spectrum).
 #     laureti2022_fmcw_3periods.yaml gives the estimator an 8 ms window: sigma does not change, so
-#     the bin width is not why our FMCW sigma (21.8 mm) is twice the paper's (docs_reproduction.md).
+#     the bin width is not why our FMCW sigma (21.8 mm) is twice the paper's (README.md "Reproducing the papers").
 #  5. Modified FMCW simulated over the full range; above dt + t0 = T/2 (617 mm) the estimator
 #     reports out_of_range (stored as NaN): reproduce.py prints that share (the "fold").
 #  8. LPF2: 4th-order Butterworth applied forward-backward (the estimator's default), cut-off 1.15 B.

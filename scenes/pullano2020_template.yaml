@@ -36,7 +36,7 @@
 #    parabolic peak, after blanking; relative to the emission start. NOTE: Pullano's standard
 #    correlation is between the pulse and the echo of the SAME record (so it cancels the jitter
 #    too); the engine's xcorr correlates with the emission and therefore keeps the jitter. See
-#    docs_reproduction.md (engine lacks a pulse-to-echo estimator).
+#    README.md "Reproducing the papers" (engine lacks a pulse-to-echo estimator).
 #  - template: template_xcorr, raw signals, homologous pairs pulse-pulse and echo-echo against the
 #    noise-free record of the first place (0.3 m, TOF_0 known): TOF_i = TOF_0 + d_e - d_p (choice 7).
 # Standard error (choice 8): per position sigma/sqrt(4) from the 4 repeats of a pass, averaged over

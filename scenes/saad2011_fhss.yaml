@@ -14,14 +14,14 @@
 #  1. Slots f_m = 29.10 + 0.46 m kHz, m = 0..15 (16 x 460 Hz ending at F_c = 36 kHz).
 #  2. Transmitter "at the corner": 0.10 m from each of the three walls at the origin corner (the
 #     paper gives no position; saad2011_fhss_corner.yaml sweeps 0.002 .. 1.0 m). Finding
-#     (docs_reproduction.md): at 0.10 m the first images often outweigh the direct path and every
+#     (README.md "Reproducing the papers"): at 0.10 m the first images often outweigh the direct path and every
 #     table is far worse than the paper's; at 2 mm the image cluster gives Table V's unexplained
 #     ~2.5 mm bias; from 0.5 m on the paper's orderings hold.
 #  3. Receiver: uniform in the room with 0.1 m clearance from every wall (random per trial).
 #  4. SNR: noise.reference emission = mean power of the noise-free record over the samples where the
 #     direct arrival is (35.2 ms from the direct TOF) over the noise power. NOTE: that window holds the
 #     early reverberation too, which counts as signal; the README's "direct-path power only" needs an
-#     engine option (see docs_reproduction.md). Noise white over 0 .. 58.75 kHz.
+#     engine option (see README.md "Reproducing the papers"). Noise white over 0 .. 58.75 kHz.
 #  5. Table V's bias (RMSE > sigma at 10 dB) is not modelled; we print RMSE, sigma and mean error.
 #  7. Reflection 0.7 (the value Tables I, III, V state), the same for all six walls.
 # 10. Earliest peak (0.7) on the correlation envelope, arrival on the carrier crest within that lobe.

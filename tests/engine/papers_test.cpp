@@ -1,6 +1,6 @@
 // Regression tests of the paper reproductions (issue 7): small-trial versions of the shipped scenes
 // scenes/<paper>*.yaml run through the engine (RunExperiment into a temporary record, read back with
-// RecordReader), asserting the conclusions our full reproductions support (docs_reproduction.md), in
+// RecordReader), asserting the conclusions our full reproductions support (README.md "Reproducing the papers"), in
 // the regime where they support them. Each statistic is computed from the stored per-trial
 // estimates and truth, with the paper's definition, and each assertion carries a margin that the
 // full runs clear by a wide factor but that a broken estimator, channel or scene would not.
@@ -216,7 +216,7 @@ TEST_CASE("Pullano 2020: template correlation has the lowest standard error", "[
 TEST_CASE("Saad 2011: earliest peak and PM > CC-INT > CC hold with the transmitter 0.5 m off the corner",
           "[papers][saad2011]") {
   // Our reproduction supports the paper's orderings only where the transmitter stands well off the
-  // three walls (saad2011_fhss_corner.yaml; docs_reproduction.md): at 0.5 m, SNR 10 dB, reflection
+  // three walls (saad2011_fhss_corner.yaml; README.md "Reproducing the papers"): at 0.5 m, SNR 10 dB, reflection
   // 0.7. Closer to the corner, early images merge with the direct path and every method slips
   // carrier cycles (the second test).
   std::string text = ShippedScene("saad2011_fhss_corner");
