@@ -4,10 +4,13 @@
 //   1. the point's scene is parsed and planned (engine/plan.h) — all points are checked before
 //      any work, and a refusal anywhere stops the run with exit status 2;
 //   2. each trial's geometry is resolved from the placements: fixed; a list or grid of places
-//      (each place visited with every trial: the record holds places x trials trials, place-major);
+//      (each place visited with every trial: the record holds V x trials trials, visit-major,
+//      V the longest list; a shorter list is reused cyclically, visit v at its place v mod length);
 //      random uniform in a box, drawn per trial; or a trajectory (trial n at place n mod length);
 //   3. noise-free records are rendered once per distinct geometry (acoustics::Propagator) and
-//      reused by every trial of that geometry; a receiver's record is the sum of its links;
+//      reused by every trial of that geometry; a receiver's record is the sum of its links; the
+//      per-link 2E/N0 and CRLB are those of the noise-free link as rendered (room images
+//      included, so with reflective walls the bound is optimistic for the direct path);
 //   4. per trial: random echoes (engine/channel.h), the receivers' feedthrough pulse, the
 //      acquisition jitter and white noise are added to a copy; every estimator runs on every
 //      (receiver, transmitter) link; positions are solved per the architecture:
