@@ -22,6 +22,7 @@
 #include "engine/prepare.h"
 #include "engine/record.h"
 #include "engine/scene.h"
+#include "engine/scene_yaml.h"
 #include "engine/sweep.h"
 #include "positioning/crlb.h"
 #include "positioning/multilateration.h"
@@ -77,13 +78,6 @@ Vec3 PlaceAt(const PlacementSpec& p, const Vec3& fixed, int visit, std::int64_t 
     }
   }
   return fixed;
-}
-
-std::string NodeText(const YAML::Node& node) {
-  if (node.IsScalar()) return node.Scalar();
-  YAML::Emitter e;
-  e << YAML::Flow << node;
-  return e.c_str();
 }
 
 class Progress {
@@ -379,7 +373,7 @@ class PointRunner {
   PointResult Allocate(bool one_geometry) {
     PointResult r;
     r.index = index_;
-    for (const auto& [key, node] : pp_.sweep.overrides) r.swept.emplace_back(key, NodeText(node));
+    for (const auto& [key, node] : pp_.sweep.overrides) r.swept.emplace_back(key, internal::FlowText(node));
     r.speed_of_sound_m_s = plan_.speed_of_sound_m_s;
     r.trials = static_cast<int>(n_trials_);
     r.receivers = n_rx_;
