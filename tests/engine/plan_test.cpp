@@ -110,12 +110,13 @@ TEST_CASE("Estimators that do not fit the waveform are refused", "[plan]") {
 
 TEST_CASE("phase_mvs with a window larger than the record is refused", "[plan]") {
   const std::string fhss =
-      "  w: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 16, n_hops: 16, hop_duration_s: 0.0022}\n";
+      "  w: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 16, n_hops: 8, hop_duration_s: 0.0022}\n";
   const std::string path = Write("window.yaml", SceneText(fhss, "  - {name: pm, type: phase_mvs, window_samples: 100000}\n"));
   const Result r = Validate(path);
   CHECK(r.code == 2);
   INFO(r.err);
   CHECK(r.err.find("estimators[0]") != std::string::npos);
+  CHECK(r.err.find("window_samples") != std::string::npos);  // refused for the window, not the reference
 }
 
 TEST_CASE("samples waveforms come from a text file or an HDF5 dataset, sample for sample", "[plan]") {
@@ -143,4 +144,25 @@ TEST_CASE("samples waveforms come from a text file or an HDF5 dataset, sample fo
   const Result r = Validate(missing);
   CHECK(r.code == 2);
   CHECK(r.err.find("waveforms.w.dataset") != std::string::npos);
+}
+
+TEST_CASE("max_tof_s and window_samples are refused outside their ranges", "[plan]") {
+  const std::string chirp = "  w: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}\n";
+  const std::string fhss =
+      "  w: {type: fhss, f_low_hz: 28000, slot_spacing_hz: 500, n_slots: 16, n_hops: 8, hop_duration_s: 0.0022}\n";
+  std::string path = Write("max_tof.yaml", SceneText(chirp,
+                                                     "  - {name: a, type: xcorr, blanking_s: 0.002, max_tof_s: 0.001}\n"
+                                                     "  - {name: b, type: xcorr, max_tof_s: -1}\n"));
+  Result r = Validate(path);
+  CHECK(r.code == 2);
+  INFO(r.err);
+  CHECK(r.err.find(path + ":14: estimators[0].max_tof_s = 0.001: must be above blanking_s") != std::string::npos);
+  CHECK(r.err.find(path + ":15: estimators[1].max_tof_s = -1:") != std::string::npos);
+  path = Write("window_neg.yaml", SceneText(fhss, "  - {name: pm, type: phase_mvs, window_samples: -1}\n"));
+  r = Validate(path);
+  CHECK(r.code == 2);
+  CHECK(r.err.find(path + ":14: estimators[0].window_samples = -1:") != std::string::npos);
+  // 0 is allowed: the phase refinement without the search.
+  path = Write("window_zero.yaml", SceneText(fhss, "  - {name: pm, type: phase_mvs, window_samples: 0}\n"));
+  CHECK(Validate(path).code == 0);
 }
