@@ -289,6 +289,10 @@ std::vector<KeySpec> BuildTable() {
                    "estimate out of the next slot)."));
   add(Row("estimators[].level", KeyType::kNumber).Range(Positive()).Default("5").When({"threshold"})
           .Meaning("Threshold: a multiple of the noise floor, or a fraction (0, 1] of the maximum."));
+  add(Row("estimators[].noise_window_s", KeyType::kNumber).Unit("s").Range(Positive()).Default("0.001")
+          .When({"threshold"})
+          .Meaning("Leading part of the record that holds noise only, where the noise floor is measured "
+                   "(level_mode: noise_floor); keep it before any feedthrough pulse or arrival."));
   add(Row("estimators[].level_mode", KeyType::kEnum).Choices({"noise_floor", "peak_fraction"})
           .Default("noise_floor").When({"threshold"}).Meaning("What level is relative to."));
   add(Row("estimators[].detector", KeyType::kEnum).Choices({"rectified", "envelope"}).Default("envelope")

@@ -140,10 +140,18 @@ Signal FilterThroughTransducers(const Signal& emission, const acoustics::Transdu
     const double f = k * fs / size;
     X[k] *= tx.Response(f) * rx.Response(f);
   }
+  const std::vector<double> y = fft.InverseScaled(X);
+  // Keep only the significant span (above 1e-9 of the peak): the zero padding would otherwise
+  // make the reference 2 tail_s longer than the signal it stands for.
+  double peak = 0;
+  for (double v : y) peak = std::max(peak, std::abs(v));
+  size_t first = 0, last = y.size();
+  while (first < last && std::abs(y[first]) <= 1e-9 * peak) ++first;
+  while (last > first && std::abs(y[last - 1]) <= 1e-9 * peak) --last;
   Signal out;
   out.sample_rate_hz = fs;
-  out.start_s = emission.start_s - tail / fs;
-  out.samples = fft.InverseScaled(X);
+  out.start_s = emission.start_s + (static_cast<double>(first) - tail) / fs;
+  out.samples.assign(y.begin() + first, y.begin() + last);
   return out;
 }
 
@@ -273,6 +281,7 @@ bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* 
         } else {
           spec.threshold.level = positioning::ThresholdLevel::kNoiseMultiple;
           spec.threshold.noise_multiple = s.level;
+          spec.threshold.noise_window_s = s.noise_window_s;
         }
         break;
       case EstimatorType::kXcorr:

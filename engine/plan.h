@@ -72,7 +72,9 @@ struct PointPlan {
 bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* plan, Diagnostics* diags);
 
 // The emission filtered through the band models of a transmitter and a receiver (frequency
-// domain, zero-padded by `tail_s` for the ring-down of resonant parts).
+// domain, zero-padded by `tail_s` either side for the ring-down of resonant parts, then trimmed to
+// where it exceeds 1e-9 of its peak; start_s moves with the trim, so TOFs stay those of the
+// emission's first sample).
 Signal FilterThroughTransducers(const Signal& emission, const acoustics::TransducerModel& tx,
                                 const acoustics::TransducerModel& rx, double tail_s = 0.002);
 

@@ -1227,6 +1227,9 @@ class Parser {
         case EstimatorType::kThreshold:
           es.level = r_.Num(e, pat, path, "level");
           es.level_mode = static_cast<ThresholdMode>(r_.Enum(e, pat, path, "level_mode"));
+          es.noise_window_s = r_.Num(e, pat, path, "noise_window_s");
+          if (r_.Good(e, path, "noise_window_s") && s.duration_s > 0 && es.noise_window_s >= s.duration_s)
+            Error(path + ".noise_window_s", "not shorter than the record (duration_s = " + Fmt(s.duration_s) + " s)");
           es.detector = static_cast<Detector>(r_.Enum(e, pat, path, "detector"));
           if (es.level_mode == ThresholdMode::kPeakFraction && es.level > 1 && r_.Good(e, path, "level"))
             Error(path + ".level", "a fraction of the maximum must be in (0, 1] (level_mode: peak_fraction)");

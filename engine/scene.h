@@ -215,6 +215,7 @@ struct EstimatorSpec {
   std::optional<double> max_tof_s;    // all types: largest TOF searched (unset: the record)
   // threshold
   double level = 5;
+  double noise_window_s = 0.001;  // threshold: leading noise-only part of the record
   ThresholdMode level_mode = ThresholdMode::kNoiseFloor;
   Detector detector = Detector::kEnvelope;
   // xcorr, phase_mvs, fmcw, template_xcorr

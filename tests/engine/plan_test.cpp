@@ -12,6 +12,8 @@
 
 #include "engine/commands.h"
 #include "engine/hdf5.h"
+#include "acoustics/transducer.h"
+#include <cmath>
 
 using namespace upsim;
 using namespace upsim::engine;
@@ -164,5 +166,36 @@ TEST_CASE("max_tof_s and window_samples are refused outside their ranges", "[pla
   CHECK(r.err.find(path + ":14: estimators[0].window_samples = -1:") != std::string::npos);
   // 0 is allowed: the phase refinement without the search.
   path = Write("window_zero.yaml", SceneText(fhss, "  - {name: pm, type: phase_mvs, window_samples: 0}\n"));
+  CHECK(Validate(path).code == 0);
+}
+
+TEST_CASE("The filtered reference: ideal models give the emission back; resonant ones ring and keep the time axis",
+          "[plan]") {
+  Signal e{1e6, 0.002, {}};
+  for (int n = 0; n < 1000; ++n) e.samples.push_back(std::cos(2 * 3.141592653589793 * 40e3 * n / 1e6));
+  const acoustics::TransducerModel ideal = acoustics::IdealTransducer();
+  const Signal same = FilterThroughTransducers(e, ideal, ideal);
+  REQUIRE(same.samples.size() == e.samples.size());
+  CHECK(same.start_s == Approx(e.start_s).margin(1e-15));
+  for (size_t n = 0; n < e.samples.size(); ++n) CHECK(same.samples[n] == Approx(e.samples[n]).margin(1e-9));
+  acoustics::TransducerModel res;
+  std::string error;
+  REQUIRE(acoustics::LoadTransducer("ma40s4s", std::string(UPSIM_SOURCE_DIR) + "/data/transducers", &res, &error));
+  const Signal rung = FilterThroughTransducers(e, res, res);
+  CHECK(rung.samples.size() > e.samples.size());             // the ring-down of a resonant pair
+  CHECK(rung.samples.size() < e.samples.size() + 2 * 2000u);  // but not the whole zero padding
+  CHECK(rung.start_s <= e.start_s);
+}
+
+TEST_CASE("threshold's noise window is a scene key, refused when not inside the record", "[plan]") {
+  const std::string chirp = "  w: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}\n";
+  std::string path = Write("noise_window.yaml", SceneText(chirp, "  - {name: t, type: threshold, noise_window_s: 0.5}\n"
+                                                                 "  - {name: u, type: threshold, noise_window_s: 0}\n"));
+  const Result r = Validate(path);
+  CHECK(r.code == 2);
+  INFO(r.err);
+  CHECK(r.err.find(path + ":14: estimators[0].noise_window_s = 0.5: not shorter than the record") != std::string::npos);
+  CHECK(r.err.find(path + ":15: estimators[1].noise_window_s = 0:") != std::string::npos);
+  path = Write("noise_window_ok.yaml", SceneText(chirp, "  - {name: t, type: threshold, noise_window_s: 0.0005}\n"));
   CHECK(Validate(path).code == 0);
 }
