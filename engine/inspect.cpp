@@ -66,7 +66,7 @@ std::string Percent(double fraction) {
 
 std::string ThresholdLabel(double metres) {
   char text[64];
-  std::snprintf(text, sizeof(text), ">%gmm", metres * 1e3);
+  std::snprintf(text, sizeof(text), ">%.3gmm", metres * 1e3);  // 3 digits: lambda / 2 = 4.29993 mm reads 4.3mm
   return text;
 }
 
