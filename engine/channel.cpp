@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
@@ -18,9 +19,45 @@ double NoiseSigmaForSnr(const Signal& clean, double snr_db, int begin, int end) 
   return std::sqrt(e / (end - begin) / DbToPower(snr_db));
 }
 
-void AddWhiteNoise(double sigma, RngStream* stream, Signal* record) {
-  if (sigma <= 0.0) return;
-  for (double& x : record->samples) x += sigma * stream->Normal();
+WhiteNoise::WhiteNoise(int record_samples) : n_(record_samples) {
+  if (record_samples < 1) throw UpsimError("WhiteNoise: record_samples must be >= 1");
+  fft_ = std::make_shared<RealFft>(record_samples);
+}
+
+void WhiteNoise::AddBins(double sigma, const RngStream& stream, int k_lo, int k_hi, Complex* bins) const {
+  if (!(sigma > 0.0)) return;
+  if (k_lo < 0 || k_hi > n_ / 2 || k_lo > k_hi) throw UpsimError("WhiteNoise::AddBins: bins outside [0, L/2]");
+  const double complex_scale = sigma * std::sqrt(0.5 * n_), real_scale = sigma * std::sqrt(static_cast<double>(n_));
+  const bool even = n_ % 2 == 0;
+  for (int k = k_lo; k <= k_hi; ++k) {
+    double a, b;
+    stream.NormalPairAt(static_cast<std::uint64_t>(k), &a, &b);
+    if (k == 0 || (even && k == n_ / 2)) {
+      bins[k - k_lo] += Complex(real_scale * a, 0.0);
+    } else {
+      bins[k - k_lo] += Complex(complex_scale * a, complex_scale * b);
+    }
+  }
+}
+
+void WhiteNoise::AddTo(double sigma, const RngStream& stream, double* samples) const {
+  if (!(sigma > 0.0)) return;
+  // Per-thread scratch (no allocation or page faults per call after the first).
+  thread_local FftwVector<Complex> bins;
+  thread_local FftwVector<double> e;
+  bins.assign(fft_->spectrum_size(), Complex(0.0, 0.0));
+  e.resize(n_);
+  AddBins(sigma, stream, 0, n_ / 2, bins.data());
+  fft_->Inverse(bins.data(), e.data());
+  const double scale = 1.0 / n_;
+  for (int i = 0; i < n_; ++i) samples[i] += scale * e[i];
+}
+
+void WhiteNoise::AddTo(double sigma, const RngStream& stream, Signal* record) const {
+  if (static_cast<int>(record->samples.size()) != n_)
+    throw UpsimError("WhiteNoise::AddTo: the record has " + std::to_string(record->samples.size()) +
+                     " samples, not " + std::to_string(n_));
+  AddTo(sigma, stream, record->samples.data());
 }
 
 bool RandomEchoOptions::IsValid(std::string* error) const {

@@ -2,7 +2,7 @@
 //
 // Noise. A receiver's record gets white Gaussian noise of standard deviation
 // sigma (in the record's units: pascals, or volts with a sensitivity), drawn from
-// the trial's RngStream. sigma comes from one of three rules:
+// the trial's RngStream by its spectrum (WhiteNoise below). sigma comes from one of three rules:
 //   * std:                       sigma is given.
 //   * snr_db, reference record:  Laureti's definition, SNR = 10 log10(EN(y) / EN(e)) with EN the
 //     energy of the noise-free record y and of the noise record e over the whole record of N
@@ -24,9 +24,11 @@
 // reading of the paper, which gives no path lengths).
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "engine/core/fft.h"
 #include "engine/core/rng.h"
 #include "engine/core/signal.h"
 
@@ -37,8 +39,33 @@ namespace upsim::engine {
 // reference (EN(y) / (N sigma^2) = 10^(snr/10)); the direct arrivals' samples are `emission`.
 double NoiseSigmaForSnr(const Signal& clean_record, double snr_db, int window_begin = 0, int window_end = -1);
 
-// Adds N(0, sigma^2) to every sample, drawing from `stream` in sample order.
-void AddWhiteNoise(double sigma, RngStream* stream, Signal* record);
+// White Gaussian noise of a record of L samples, defined by its L-point DFT.
+//
+// The noise record e[0..L) is i.i.d. N(0, sigma^2). Its L-point DFT (engine/core/fft.h convention,
+// unnormalised) E[k] = sum_n e[n] exp(-2 pi i k n / L) has independent bins for 0 <= k <= L/2:
+// Re and Im of E[k] are N(0, sigma^2 L / 2) for 0 < k < L/2, and E[0] (and E[L/2] for even L) is
+// real N(0, sigma^2 L); the other bins are conjugates. The converse holds (the DFT is unitary up
+// to sqrt(L)), so upsim DRAWS the bins and obtains e as their inverse transform / L: exactly white
+// Gaussian noise, and any subset of bins can be drawn without the others. Bin k takes
+// stream.NormalPairAt(k) (Re, Im; the real bins take the first member), so the same stream gives
+// the same bins whether the whole record or only a band is made: the engine builds a record either
+// way (experiment.h, "band-domain records") and both give the same noise on the band.
+// Not thread-bound: one object (one FFT plan) serves every thread.
+class WhiteNoise {
+ public:
+  explicit WhiteNoise(int record_samples);
+  int record_samples() const { return n_; }
+
+  // bins[k - k_lo] += sigma-scaled noise bin k, for k in [k_lo, k_hi] (0 <= k_lo <= k_hi <= L/2).
+  void AddBins(double sigma, const RngStream& stream, int k_lo, int k_hi, Complex* bins) const;
+  // samples[0..L) += the noise record (all bins drawn, one inverse real FFT of L points).
+  void AddTo(double sigma, const RngStream& stream, double* samples) const;
+  void AddTo(double sigma, const RngStream& stream, Signal* record) const;
+
+ private:
+  int n_;
+  std::shared_ptr<RealFft> fft_;
+};
 
 struct RandomEchoOptions {
   int count = 6;                    // echoes per link

@@ -26,6 +26,8 @@
 #include "engine/sweep.h"
 #include "positioning/crlb.h"
 #include "positioning/multilateration.h"
+#include "positioning/tof_band_correlator.h"
+#include "positioning/tof_xcorr.h"
 #include "positioning/trilateration.h"
 
 namespace upsim::engine {
@@ -54,6 +56,14 @@ struct CleanData {
   // The links trimmed to where they are above 1e-12 of their peak: the sources of random echoes
   // (a delayed copy costs in proportion to its length; what is cut changes a record by < 1e-12).
   std::vector<std::vector<Signal>> echo_sources;
+  // Band-domain records (only when the point uses them): bins [band_lo, band_hi] of the L-point DFT
+  // of each receiver's record, and of each echo source placed in the record at the integer sample
+  // echo_first[rx][tx] (echo_residual: the source's start minus that sample, in samples);
+  // echo_last: its last sample.
+  std::vector<std::vector<Complex>> record_band;               // [rx]
+  std::vector<std::vector<std::vector<Complex>>> echo_band;    // [rx][tx]
+  std::vector<std::vector<long>> echo_first, echo_last;        // [rx][tx]
+  std::vector<std::vector<double>> echo_residual;              // [rx][tx]
   std::vector<double> tof_s, distance_m;   // [rx * X + tx]
   std::vector<double> sigma;               // per receiver
   std::vector<double> two_e_over_n0, crlb_carrier_s, crlb_envelope_s;  // [rx * X + tx]
@@ -130,7 +140,14 @@ class PointRunner {
                                                        plan_.receivers[rx].transducer);
     }
     n_targets_ = arch_ == Architecture::kPassive ? n_rx_ : arch_ == Architecture::kActive ? n_tx_ : 0;
+    noise_ = std::make_unique<WhiteNoise>(plan_.record_samples);
   }
+
+  // Band-domain records are allowed unless the caller asks for time-domain ones (call before Setup).
+  void set_band_domain_allowed(bool allowed) { band_domain_allowed_ = allowed; }
+  // Records of the last Run() made in the band domain and in the time domain.
+  std::int64_t band_domain_records() const { return band_records_; }
+  std::int64_t time_domain_records() const { return time_records_; }
 
   // Geometries of every trial and every estimator (templates included). Throws UpsimError when an
   // estimator refuses its set-up: RunExperiment calls it for every point before any work.
@@ -149,6 +166,7 @@ class PointRunner {
     figures_.assign(geometries_.size(), LinkFigures{});
     BuildEstimators();
     BuildTemplates();
+    ChooseRecordDomain();
     setup_ = true;
   }
 
@@ -157,6 +175,7 @@ class PointRunner {
     Setup();
     const bool one_geometry = geometries_.size() == 1;
     PointResult r = Allocate(one_geometry);
+    std::vector<char> in_band(static_cast<std::size_t>(n_trials_) * n_rx_, 0);  // per record: band domain?
 
     for (std::int64_t begin = 0; begin < n_trials_; begin += block_) {
       const std::int64_t end = std::min<std::int64_t>(n_trials_, begin + block_);
@@ -179,11 +198,13 @@ class PointRunner {
         figures_[missing[i]] = LinkFigures{c.sigma, c.two_e_over_n0, c.crlb_carrier_s, c.crlb_envelope_s, true};
       }
 #pragma omp parallel for schedule(dynamic, 4)
-      for (std::int64_t n = begin; n < end; ++n) RunTrial(n, &r);
+      for (std::int64_t n = begin; n < end; ++n) RunTrial(n, &r, &in_band);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (progress) progress->Update(index_, n_points, end, n_trials_, s);
     }
     FillLinks(one_geometry, &r);
+    band_records_ = std::count(in_band.begin(), in_band.end(), 1);
+    time_records_ = static_cast<std::int64_t>(in_band.size()) - band_records_;
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (progress) progress->PointDone(index_, n_points, pp_.sweep.Label(), n_trials_, s);
     return r;
@@ -265,7 +286,49 @@ class PointRunner {
       }
       c.records.push_back(std::move(rec));
     }
+    if (band_domain_) RenderBands(&c);
     return c;
+  }
+
+  // The band-domain data of a geometry (CleanData): one L-point real FFT per record and per echo
+  // source.
+  void RenderBands(CleanData* c) const {
+    const int L = plan_.record_samples;
+    const double fs = plan_.sample_rate_hz;
+    FftwVector<double> x(L);
+    FftwVector<Complex> X(L / 2 + 1);
+    auto band_of = [&](std::vector<Complex>* out) {
+      record_fft_->Forward(x.data(), X.data());
+      out->assign(X.begin() + band_lo_, X.begin() + band_hi_ + 1);
+    };
+    c->record_band.resize(n_rx_);
+    for (int rx = 0; rx < n_rx_; ++rx) {
+      std::copy(c->records[rx].samples.begin(), c->records[rx].samples.end(), x.begin());
+      band_of(&c->record_band[rx]);
+    }
+    if (!scene_.multipath.enabled) return;
+    c->echo_band.assign(n_rx_, std::vector<std::vector<Complex>>(n_tx_));
+    c->echo_first.assign(n_rx_, std::vector<long>(n_tx_, 0));
+    c->echo_last.assign(n_rx_, std::vector<long>(n_tx_, -1));
+    c->echo_residual.assign(n_rx_, std::vector<double>(n_tx_, 0.0));
+    for (int rx = 0; rx < n_rx_; ++rx)
+      for (int tx = 0; tx < n_tx_; ++tx) {
+        const Signal& src = c->echo_sources[rx][tx];
+        const double at = (src.start_s - c->records[rx].start_s) * fs;
+        const long first = std::lround(at);
+        const long n = static_cast<long>(src.samples.size());
+        c->echo_first[rx][tx] = first;
+        c->echo_last[rx][tx] = first + n - 1;
+        c->echo_residual[rx][tx] = at - first;
+        std::fill(x.begin(), x.end(), 0.0);
+        // A source that does not lie inside the record gets no band (its echoes use the time domain).
+        if (n == 0 || first < 0 || first + n > L) {
+          c->echo_last[rx][tx] = std::numeric_limits<long>::max();
+          continue;
+        }
+        std::copy(src.samples.begin(), src.samples.end(), x.begin() + first);
+        band_of(&c->echo_band[rx][tx]);
+      }
   }
 
   static Signal Trim(const Signal& s, double relative) {
@@ -410,8 +473,13 @@ class PointRunner {
       if (ep.type == "template_xcorr") continue;  // BuildTemplates
       for (int tx = 0; tx < n_tx_; ++tx) {
         std::string error;
+        positioning::TofEstimatorSpec spec = ep.specs[tx];
+        // xcorr on the L-point grid, where noise bins are independent: one transform of a record
+        // serves every xcorr estimator, and records can be built in the band domain.
+        if (spec.type == "xcorr" && !spec.xcorr.allow_partial_overlap && spec.xcorr.fft_size == 0)
+          spec.xcorr.fft_size = plan_.record_samples;
         std::shared_ptr<positioning::TofEstimator> est = positioning::MakeTofEstimator(
-            ep.specs[tx], ep.references[tx], plan_.record_samples, plan_.sample_rate_hz, &error);
+            spec, ep.references[tx], plan_.record_samples, plan_.sample_rate_hz, &error);
         if (!est) throw UpsimError("estimator " + ep.name + ": " + error);
         for (int rx = 0; rx < n_rx_; ++rx) estimators_[e][rx][tx] = est;
       }
@@ -450,7 +518,52 @@ class PointRunner {
     }
   }
 
-  void RunTrial(std::int64_t n, PointResult* r) const {
+  // Which estimators take the record's L-point spectrum (xcorr on that grid without min_quality),
+  // the union of their bands, and whether records can be built in the band domain: every estimator
+  // takes the spectrum and nothing needs the samples (acquisition jitter shifts the whole record,
+  // edges included: time domain).
+  void ChooseRecordDomain() {
+    const int L = plan_.record_samples;
+    spectral_.assign(estimators_.size(), std::vector<std::vector<const positioning::XcorrTofEstimator*>>(
+                                             n_rx_, std::vector<const positioning::XcorrTofEstimator*>(n_tx_, nullptr)));
+    bool all = !estimators_.empty();
+    band_lo_ = L / 2;
+    band_hi_ = 0;
+    for (size_t e = 0; e < estimators_.size(); ++e)
+      for (int rx = 0; rx < n_rx_; ++rx)
+        for (int tx = 0; tx < n_tx_; ++tx) {
+          const auto* x = dynamic_cast<const positioning::XcorrTofEstimator*>(estimators_[e][rx][tx].get());
+          if (x && x->fft_size() == L && !x->NeedsSamples()) {
+            spectral_[e][rx][tx] = x;
+            band_lo_ = std::min(band_lo_, x->filter().band_lo());
+            band_hi_ = std::max(band_hi_, x->filter().band_hi());
+          } else {
+            all = false;
+          }
+        }
+    any_spectral_ = band_lo_ <= band_hi_;
+    band_domain_ = band_domain_allowed_ && all && any_spectral_ && !(scene_.noise.jitter_s > 0);
+    if (any_spectral_ && !record_fft_) record_fft_ = std::make_shared<RealFft>(L);
+  }
+
+  // True when every random echo of receiver rx in this trial (delays[tx], seconds) lands inside the
+  // record with the rendering kernel's margin, so that the band-domain phasors (a circular shift of
+  // the L-point grid) equal the time-domain copies, which drop what falls outside the record.
+  bool EchoesFit(const CleanData& c, int rx, const std::vector<std::vector<double>>& delays) const {
+    const double fs = plan_.sample_rate_hz;
+    const long L = plan_.record_samples, h = kernel_.half_width() + 1;
+    for (int tx = 0; tx < n_tx_; ++tx) {
+      if (delays[tx].empty()) continue;
+      if (c.echo_last[rx][tx] == std::numeric_limits<long>::max()) return false;
+      for (double d : delays[tx]) {
+        const double shift = d * fs + c.echo_residual[rx][tx];
+        if (c.echo_first[rx][tx] + shift - h < 0 || c.echo_last[rx][tx] + shift + h > L - 1) return false;
+      }
+    }
+    return true;
+  }
+
+  void RunTrial(std::int64_t n, PointResult* r, std::vector<char>* in_band) const {
     const CleanData& c = *clean_[geometry_of_trial_[n]];
     const Geometry& g = geometries_[geometry_of_trial_[n]];
     const std::uint64_t un = static_cast<std::uint64_t>(n), pt = static_cast<std::uint64_t>(index_);
@@ -463,8 +576,11 @@ class PointRunner {
       const Vec3& p = arch_ == Architecture::kPassive ? g.rx[t] : g.tx[t];
       for (int a = 0; a < 3; ++a) r->truth_position_m[(static_cast<std::size_t>(n) * n_targets_ + t) * 3 + a] = p[a];
     }
+    const int L = plan_.record_samples;
+    const double fs = plan_.sample_rate_hz;
     for (int rx = 0; rx < n_rx_; ++rx) {
-      Signal rec = c.records[rx];
+      // Random echo delays of every link of this receiver (the same draws in either domain).
+      std::vector<std::vector<double>> delays(n_tx_);
       if (scene_.multipath.enabled) {
         RandomEchoOptions eo;
         eo.count = scene_.multipath.count;
@@ -473,25 +589,64 @@ class PointRunner {
         eo.max_excess_delay_s = scene_.multipath.max_excess_delay_s;
         for (int tx = 0; tx < n_tx_; ++tx) {
           RngStream rng(RngKey{seed_, pt, 0, un, RngPurpose::kEchoes, static_cast<std::uint64_t>(rx * n_tx_ + tx)});
-          for (double d : DrawEchoDelays(eo, &rng))
-            acoustics::AddDelayedCopy(kernel_, c.echo_sources[rx][tx], d, eo.reflection, &rec);
+          delays[tx] = DrawEchoDelays(eo, &rng);
         }
       }
-      if (scene_.noise.jitter_s > 0) {
-        // The acquisition starts j late: every arrival appears j earlier in the record.
-        RngStream rng(RngKey{seed_, pt, 0, un, RngPurpose::kJitter, static_cast<std::uint64_t>(rx)});
-        const double j = rng.Normal(0.0, scene_.noise.jitter_s);
-        Signal shifted = rec;
-        std::fill(shifted.samples.begin(), shifted.samples.end(), 0.0);
-        acoustics::AddDelayedCopy(kernel_, rec, -j, 1.0, &shifted);
-        rec = std::move(shifted);
+      const double reflection = scene_.multipath.reflection;
+      const RngStream noise(RngKey{seed_, pt, 0, un, RngPurpose::kNoise, static_cast<std::uint64_t>(rx)});
+      const bool band = band_domain_ && EchoesFit(c, rx, delays);
+      (*in_band)[static_cast<std::size_t>(n) * n_rx_ + rx] = band ? 1 : 0;
+      positioning::PooledBuffer<Complex> spectrum;  // the record's L-point spectrum (bins 0..L/2)
+      Signal rec;
+      if (band) {
+        // The record built on its band: the noise-free record, each echo as its source's band times
+        // a delay phasor (exact on the band; the time-domain copy is exact to the rendering
+        // kernel's accuracy, acoustics/render.h), and the noise bins of the same stream.
+        spectrum.Resize(L / 2 + 1);
+        Complex* b = spectrum.data() + band_lo_;
+        const int K = band_hi_ - band_lo_ + 1;
+        std::copy(c.record_band[rx].begin(), c.record_band[rx].end(), b);
+        for (int tx = 0; tx < n_tx_; ++tx) {
+          const Complex* src = delays[tx].empty() ? nullptr : c.echo_band[rx][tx].data();
+          for (double d : delays[tx]) {
+            // reflection x exp(-2 pi i k D / L), D the shift in samples, by recurrence from k = band_lo.
+            const double shift = d * fs + c.echo_residual[rx][tx];
+            const double w = -2.0 * kPi * shift / L;
+            const Complex step = std::polar(1.0, w);
+            Complex p = std::polar(reflection, w * band_lo_);
+            for (int k = 0; k < K; ++k) {
+              b[k] += positioning::Mul(src[k], p);
+              p = positioning::Mul(p, step);
+            }
+          }
+        }
+        noise_->AddBins(c.sigma[rx], noise, band_lo_, band_hi_, b);
+      } else {
+        rec = c.records[rx];
+        for (int tx = 0; tx < n_tx_; ++tx)
+          for (double d : delays[tx]) acoustics::AddDelayedCopy(kernel_, c.echo_sources[rx][tx], d, reflection, &rec);
+        if (scene_.noise.jitter_s > 0) {
+          // The acquisition starts j late: every arrival appears j earlier in the record.
+          RngStream rng(RngKey{seed_, pt, 0, un, RngPurpose::kJitter, static_cast<std::uint64_t>(rx)});
+          const double j = rng.Normal(0.0, scene_.noise.jitter_s);
+          Signal shifted = rec;
+          std::fill(shifted.samples.begin(), shifted.samples.end(), 0.0);
+          acoustics::AddDelayedCopy(kernel_, rec, -j, 1.0, &shifted);
+          rec = std::move(shifted);
+        }
+        noise_->AddTo(c.sigma[rx], noise, &rec);
+        if (any_spectral_) {
+          spectrum.Resize(L / 2 + 1);
+          record_fft_->Forward(rec.samples.data(), spectrum.data());
+        }
       }
-      RngStream noise(RngKey{seed_, pt, 0, un, RngPurpose::kNoise, static_cast<std::uint64_t>(rx)});
-      AddWhiteNoise(c.sigma[rx], &noise, &rec);
+      const double start_s = c.records[rx].start_s;
       for (size_t e = 0; e < estimators_.size(); ++e) {
         EstimatorResult& er = r->estimators[e];
         for (int tx = 0; tx < n_tx_; ++tx) {
-          const positioning::TofEstimate est = estimators_[e][rx][tx]->Estimate(rec);
+          const positioning::XcorrTofEstimator* x = spectral_[e][rx][tx];
+          const positioning::TofEstimate est =
+              x ? x->EstimateFromSpectrum(spectrum.data(), start_s).estimate : estimators_[e][rx][tx]->Estimate(rec);
           const std::size_t l = base + rx * n_tx_ + tx;
           er.status[l] = static_cast<std::int32_t>(est.status);
           er.tof_s[l] = est.status == positioning::TofStatus::kOk ? est.tof_s : kNaN;
@@ -592,6 +747,13 @@ class PointRunner {
   bool pulse_echo_ = false;                  // reflectors present: truth is the first echo
   std::vector<std::vector<Signal>> filtered_;  // [rx][tx] emission through both band models
   std::vector<std::vector<std::vector<std::shared_ptr<positioning::TofEstimator>>>> estimators_;  // [e][rx][tx]
+  // The estimators of estimators_ that take the record's spectrum (else nullptr), [e][rx][tx].
+  std::vector<std::vector<std::vector<const positioning::XcorrTofEstimator*>>> spectral_;
+  std::unique_ptr<WhiteNoise> noise_;
+  std::shared_ptr<RealFft> record_fft_;  // L points: the records' spectra
+  bool band_domain_allowed_ = true, band_domain_ = false, any_spectral_ = false;
+  int band_lo_ = 0, band_hi_ = -1;        // the union of the spectral estimators' bands
+  std::int64_t band_records_ = 0, time_records_ = 0;
 };
 
 }  // namespace
@@ -617,6 +779,7 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
       try {
         const std::int64_t trials = options.trials ? *options.trials : points[k].scene.trials;
         PointRunner check(points[k], static_cast<int>(k), options.seed.value_or(points[0].scene.seed), trials, 1);
+        check.set_band_domain_allowed(options.band_domain_records);
         check.Setup();
       } catch (const UpsimError& e) {
         err << options.scene_path << ": sweep point " << k << (points[k].sweep.overrides.empty() ? "" : " (" + points[k].sweep.Label() + ")")
@@ -668,6 +831,7 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
       const Scene& s = points[k].scene;
       const std::int64_t trials = options.trials ? *options.trials : s.trials;
       PointRunner runner(points[k], static_cast<int>(k), seed, trials, std::max(1, options.block_trials));
+      runner.set_band_domain_allowed(options.band_domain_records);
       runner.loss_ = s.positioning.loss == Loss::kHuber    ? positioning::RobustLoss::kHuber
                      : s.positioning.loss == Loss::kCauchy ? positioning::RobustLoss::kCauchy
                                                            : positioning::RobustLoss::kNone;
@@ -676,6 +840,10 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
                                                                 : positioning::MirrorChoice::kInsideBounds;
       const PointResult result = runner.Run(&progress, static_cast<int>(points.size()));
       writer->WritePoint(result);
+      if (options.record_counts) {
+        options.record_counts->band_domain += runner.band_domain_records();
+        options.record_counts->time_domain += runner.time_domain_records();
+      }
       ++committed;
     }
     if (!options.quiet) out << "wrote " << options.output_path << " (" << points.size() << " points)\n";

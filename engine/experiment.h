@@ -19,6 +19,20 @@
 //        range_only  no position: distance_m = c TOF per link;
 //   5. the point is handed to the RecordWriter, which commits it atomically (engine/record.h).
 //
+// Band-domain records. The estimators see a record only through bins [k_lo, k_hi] of its L-point
+// DFT (xcorr, positioning/tof_xcorr.h: the band where the reference has its energy, a few hundred
+// of the L/2 bins at 1 MHz), so when every estimator of a point is xcorr (without min_quality) and
+// there is no acquisition jitter, a trial's record is never made as samples: it is built on those
+// bins as the noise-free record's band (one FFT per geometry), plus each random echo as its
+// source's band times the delay phasor exp(-2 pi i k D / L), plus the noise's own bins
+// (engine/channel.h, WhiteNoise: the L-point bins of white noise are independent, and the engine
+// draws the same bins in either domain). That is the time-domain record's band exactly, but for
+// the rendering kernel's error on the echoes (acoustics/render.h, below 1e-5 of the echo) and
+// rounding: tests/engine/experiment_test.cpp runs both domains on one seed and compares the
+// estimates. A trial whose echo would run past the record's end (the time domain drops that part,
+// a phasor would wrap it to the start) is made in the time domain. Time-domain records are
+// transformed once, and every xcorr estimator reads that one spectrum.
+//
 // Reproducibility: every random draw comes from an RngStream keyed by (seed, point, target,
 // trial, purpose, sub), trials write only their own slots of preallocated arrays, and FFT plans
 // are deterministic (FFTW_ESTIMATE), so the file's datasets are bit-identical for any thread
@@ -48,6 +62,13 @@ struct RunOptions {
   // Stop after committing this many points (-1: all). For tests of --resume: it leaves the file
   // exactly as an interrupted run would.
   int stop_after_points = -1;
+  // Records built in the band domain where the point allows it (see "Band-domain records" above);
+  // false: every record in the time domain (slower; the check that the band domain changes nothing).
+  bool band_domain_records = true;
+  // When set, receives how many receiver records of the run were made in each domain.
+  struct RecordCounts {
+    std::int64_t band_domain = 0, time_domain = 0;
+  }* record_counts = nullptr;
 };
 
 // Runs the experiment; returns 0, 1 (run-time failure) or 2 (refused input). Never throws.

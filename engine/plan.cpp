@@ -290,6 +290,7 @@ bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* 
         spec.xcorr.refine = ToRefine(s.refine);
         spec.xcorr.use_envelope = s.envelope;
         spec.xcorr.earliest_peak = s.earliest_peak.value_or(0.0);
+        spec.xcorr.band_loss = s.band_loss;
         break;
       case EstimatorType::kPhaseMvs:
         spec.type = "phase_mvs";

@@ -1239,6 +1239,7 @@ class Parser {
           es.earliest_peak = r_.OptNum(e, path, "earliest_peak");
           es.reference = static_cast<CorrelationReference>(r_.Enum(e, pat, path, "reference"));
           es.envelope = r_.Bool(e, pat, path, "envelope");
+          es.band_loss = r_.Num(e, pat, path, "band_loss");
           break;
         case EstimatorType::kPhaseMvs:
           es.refine = static_cast<Refine>(r_.Enum(e, pat, path, "refine"));

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
@@ -21,7 +22,11 @@ void RecordTransform::Forward(const double* samples, int n, Work* work) const {
   fft_.Forward(work->padded.data(), work->spectrum.data());
 }
 
-BandMatchedFilter::BandMatchedFilter(const std::vector<double>& reference, int fft_size, double band_loss,
+BandTolerance BandTolerance::EnergyOnly(double share) {
+  return {share, std::numeric_limits<double>::infinity()};
+}
+
+BandMatchedFilter::BandMatchedFilter(const std::vector<double>& reference, int fft_size, BandTolerance band,
                                      bool unit_weights, int oversampling,
                                      const std::vector<double>* band_reference)
     : n_(fft_size) {
@@ -46,7 +51,7 @@ BandMatchedFilter::BandMatchedFilter(const std::vector<double>& reference, int f
   }
   if (!(tp > 0.0)) throw UpsimError("BandMatchedFilter: reference has no energy");
   // Trim each end while the dropped fractions stay within band_loss / 2 per side.
-  const double lim_p = 0.5 * band_loss * tp, lim_pf = 0.5 * band_loss * tpf;
+  const double lim_p = 0.5 * band.energy * tp, lim_pf = 0.5 * band.carrier * tpf;
   int lo = 0, hi = nb - 1;
   double dp = 0.0, dpf = 0.0;
   while (lo < hi && dp + p[lo] <= lim_p && dpf + pf[lo] <= lim_pf) {
@@ -62,11 +67,14 @@ BandMatchedFilter::BandMatchedFilter(const std::vector<double>& reference, int f
   }
   k_lo_ = lo;
   k_hi_ = hi;
-  double sum = 0.0, sumf = 0.0;
+  double sum = 0.0, sumf = 0.0, sumff = 0.0;
   for (int k = lo; k <= hi; ++k) {
     sum += p[k];
     sumf += p[k] * k;
+    sumff += pf[k];
   }
+  dropped_energy_ = std::max(0.0, 1.0 - sum / tp);
+  dropped_carrier_ = tpf > 0.0 ? std::max(0.0, 1.0 - sumff / tpf) : 0.0;
   mean_frequency_ = sumf / sum / n_;
   k_c_ = static_cast<int>(std::lround(sumf / sum));
   k_c_ = std::clamp(k_c_, lo, hi);

@@ -121,13 +121,27 @@ class RecordTransform {
   RealFft fft_;
 };
 
+// Which bins a BandMatchedFilter keeps: the smallest contiguous band [k_lo, k_hi] of the N-point
+// grid such that the reference's dropped share of its energy sum |S|^2 is at most `energy` AND
+// of its carrier energy sum f^2 |S|^2 at most `carrier` (half of each per side). 0 keeps every bin
+// that is not exactly zero; infinity disables a criterion. The energy share bounds the change of
+// the correlation (and of its envelope) at EVERY lag: |c_band(t) - c_full(t)| <= energy x c(0);
+// the carrier share is the share of the carrier (Fisher) timing information dropped, so the carrier
+// CRLB of the band-limited correlator is the full band's / sqrt(1 - carrier share).
+struct BandTolerance {
+  double energy = 1e-4;
+  double carrier = 1e-4;
+  static BandTolerance Both(double share) { return {share, share}; }
+  static BandTolerance EnergyOnly(double share);
+};
+
 class BandMatchedFilter {
  public:
-  // reference: real samples (length <= fft_size); band_loss: see tof_xcorr.h step 2;
+  // reference: real samples (length <= fft_size); band: see BandTolerance (tof_xcorr.h step 2);
   // oversampling: M >= oversampling x band bins (capped at fft_size).
   // band_reference (optional): choose the band from this signal's spectrum instead of the
   // reference's (a noisy template segment would otherwise spread the band over all bins).
-  BandMatchedFilter(const std::vector<double>& reference, int fft_size, double band_loss,
+  BandMatchedFilter(const std::vector<double>& reference, int fft_size, BandTolerance band,
                     bool unit_weights = false, int oversampling = 4,
                     const std::vector<double>* band_reference = nullptr);
 
@@ -157,6 +171,9 @@ class BandMatchedFilter {
   int band_bins() const { return k_hi_ - k_lo_ + 1; }
   int decimated_size() const { return m_; }
   double lag_step_samples() const { return static_cast<double>(n_) / m_; }
+  // The shares of the reference's energy and carrier energy (see BandTolerance) outside the band.
+  double dropped_energy_share() const { return dropped_energy_; }
+  double dropped_carrier_share() const { return dropped_carrier_; }
   // Power-weighted mean frequency of |S|^2 on the band, in cycles per sample.
   double mean_frequency_cycles_per_sample() const { return mean_frequency_; }
   // sum of reference^2.
@@ -164,7 +181,7 @@ class BandMatchedFilter {
 
  private:
   int n_ = 0, k_lo_ = 0, k_hi_ = 0, k_c_ = 0, m_ = 0;
-  double mean_frequency_ = 0.0, energy_ = 0.0;
+  double mean_frequency_ = 0.0, energy_ = 0.0, dropped_energy_ = 0.0, dropped_carrier_ = 0.0;
   std::vector<Complex> weights_;  // conj(S[k]) w_k / N on the band
   std::unique_ptr<ComplexFft> small_;
 };

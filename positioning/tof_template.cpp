@@ -100,8 +100,8 @@ TemplateXcorrTofEstimator::TemplateXcorrTofEstimator(const Signal& reference,
   const int n = NextFastFftSize(record_samples + std::max(pulse_length_, echo_length_));
   transform_ = std::make_unique<RecordTransform>(n);
   // The band comes from the emission: the template segments hold noise in every bin.
-  pulse_filter_ = std::make_unique<BandMatchedFilter>(sa, n, options.band_loss, false, 4, &reference.samples);
-  echo_filter_ = std::make_unique<BandMatchedFilter>(sb, n, options.band_loss, false, 4, &reference.samples);
+  pulse_filter_ = std::make_unique<BandMatchedFilter>(sa, n, BandTolerance::Both(options.band_loss), false, 4, &reference.samples);
+  echo_filter_ = std::make_unique<BandMatchedFilter>(sb, n, BandTolerance::Both(options.band_loss), false, 4, &reference.samples);
   // The two filters hold all that is needed of the template record: drop the copy.
   options_.template_record.samples.clear();
   options_.template_record.samples.shrink_to_fit();

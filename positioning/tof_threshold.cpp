@@ -78,7 +78,7 @@ ThresholdTofEstimator::ThresholdTofEstimator(const Signal& reference, const Thre
     const int n = NextFastFftSize(record_samples);
     transform_ = std::make_unique<RecordTransform>(n);
     band_ =
-        std::make_unique<BandMatchedFilter>(reference.samples, n, options.band_loss, /*unit_weights=*/true);
+        std::make_unique<BandMatchedFilter>(reference.samples, n, BandTolerance::Both(options.band_loss), /*unit_weights=*/true);
   }
 }
 

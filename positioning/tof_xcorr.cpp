@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
 
 #include "engine/core/errors.h"
 #include "engine/core/fft.h"
@@ -17,7 +19,8 @@ bool XcorrOptions::IsValid(std::string* error) const {
     return Fail(error, "xcorr: earliest_peak must be in [0, 1]");
   if (!(min_quality >= -1.0 && min_quality <= 1.0))
     return Fail(error, "xcorr: min_quality must be in [-1, 1]");
-  if (!(band_loss > 0.0 && band_loss <= 0.1)) return Fail(error, "xcorr: band_loss must be in (0, 0.1]");
+  if (!(band_loss >= 0.0 && band_loss <= 0.1)) return Fail(error, "xcorr: band_loss must be in [0, 0.1]");
+  if (fft_size < 0) return Fail(error, "xcorr: fft_size must be >= 0 (0: automatic)");
   return true;
 }
 
@@ -28,6 +31,12 @@ bool XcorrTofEstimator::IsValidSetup(const Signal& reference, const XcorrOptions
   if (record_samples < 2) return Fail(error, "xcorr: record_samples must be >= 2");
   if (static_cast<long>(reference.samples.size()) > record_samples)
     return Fail(error, "xcorr: the reference is longer than the record");
+  const long minimum = options.allow_partial_overlap
+                           ? static_cast<long>(record_samples) + static_cast<long>(reference.samples.size()) - 1
+                           : record_samples;
+  if (options.fft_size != 0 && options.fft_size < minimum)
+    return Fail(error, "xcorr: fft_size " + std::to_string(options.fft_size) + " is below the " +
+                           std::to_string(minimum) + " samples the correlation needs");
   return true;
 }
 
@@ -42,10 +51,11 @@ XcorrTofEstimator::XcorrTofEstimator(const Signal& reference, const XcorrOptions
   reference_norm_ = std::sqrt(reference.Energy());
   record_samples_ = record_samples;
   sample_rate_hz_ = sample_rate_hz;
-  const int n = options.allow_partial_overlap ? NextFastFftSize(record_samples + reference_samples_ - 1)
-                                              : NextFastFftSize(record_samples);
+  const int n = options.fft_size != 0            ? options.fft_size
+                : options.allow_partial_overlap ? NextFastFftSize(record_samples + reference_samples_ - 1)
+                                                : NextFastFftSize(record_samples);
   transform_ = std::make_unique<RecordTransform>(n);
-  filter_ = std::make_unique<BandMatchedFilter>(reference.samples, n, options.band_loss);
+  filter_ = std::make_unique<BandMatchedFilter>(reference.samples, n, BandTolerance::EnergyOnly(options.band_loss));
 }
 
 XcorrTofEstimator::~XcorrTofEstimator() = default;
@@ -55,15 +65,25 @@ TofEstimate XcorrTofEstimator::Estimate(const Signal& record) const {
 }
 
 XcorrResult XcorrTofEstimator::EstimateDetailed(const Signal& record) const {
-  XcorrResult result;
-  if (!IsUsableRecord(record, record_samples_, sample_rate_hz_, nullptr)) return result;
+  if (!IsUsableRecord(record, record_samples_, sample_rate_hz_, nullptr)) return XcorrResult{};
   RecordTransform::Work tw;
-  BandMatchedFilter::Work fw;
   transform_->Forward(record.samples.data(), record_samples_, &tw);
-  filter_->Correlate(tw.spectrum.data(), &fw);
+  return Detect(tw.spectrum.data(), record.start_s, &record);
+}
+
+XcorrResult XcorrTofEstimator::EstimateFromSpectrum(const Complex* record_spectrum, double record_start_s) const {
+  if (NeedsSamples()) throw UpsimError("xcorr: EstimateFromSpectrum with min_quality > -1 (quality needs the samples)");
+  return Detect(record_spectrum, record_start_s, nullptr);
+}
+
+XcorrResult XcorrTofEstimator::Detect(const Complex* record_spectrum, double record_start_s,
+                                      const Signal* record) const {
+  XcorrResult result;
+  BandMatchedFilter::Work fw;
+  filter_->Correlate(record_spectrum, &fw);
 
   // Lag interval (samples): TOF = record.start + L / fs - reference.start.
-  const double offset = (record.start_s - reference_meta_.start_s) * sample_rate_hz_;
+  const double offset = (record_start_s - reference_meta_.start_s) * sample_rate_hz_;
   LagInterval valid;
   if (options_.allow_partial_overlap) {
     valid = {-(reference_samples_ - 1.0), record_samples_ - 1.0};
@@ -79,8 +99,12 @@ XcorrResult XcorrTofEstimator::EstimateDetailed(const Signal& record) const {
   result.peak_value = peak.value;
   result.envelope_tof_s = (peak.envelope_lag + offset) / sample_rate_hz_;
   result.estimate.tof_s = (peak.lag + offset) / sample_rate_hz_;
+  if (!record) {
+    result.estimate.quality = std::numeric_limits<double>::quiet_NaN();
+    return result;
+  }
   const double seg =
-      SegmentNorm(record.samples, static_cast<long>(std::lround(peak.lag)), reference_samples_);
+      SegmentNorm(record->samples, static_cast<long>(std::lround(peak.lag)), reference_samples_);
   result.estimate.quality = (seg > 0.0) ? peak.value / (reference_norm_ * seg) : 0.0;
   if (result.estimate.status == TofStatus::kOk && result.estimate.quality < options_.min_quality)
     result.estimate.status = TofStatus::kNoPeak;

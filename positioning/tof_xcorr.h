@@ -6,12 +6,25 @@
 //
 // How the correlation is computed (exact to the stated band tolerance, cheap at 1 MHz):
 //   1. One real FFT of the record, zero-padded to N (N = NextFastFftSize(record_samples), or
-//      record_samples + reference_samples - 1 with allow_partial_overlap).
+//      NextFastFftSize(record_samples + reference_samples - 1) with allow_partial_overlap; or
+//      options.fft_size). EstimateFromSpectrum() takes that spectrum from the caller instead.
 //   2. The reference spectrum S[k] is kept only on the band [k_lo, k_hi]: the smallest
-//      contiguous band whose dropped energy sum |S|^2 AND dropped "carrier" energy
-//      sum f^2 |S|^2 are both at most band_loss of their totals. Dropping a real, even part of
-//      the cross-spectrum |S|^2 exp(-j w tau) leaves the noise-free correlation symmetric
-//      about tau (no bias); it costs at most band_loss of the matched-filter SNR.
+//      contiguous band whose dropped energy sum |S|^2 is at most band_loss of the total
+//      (BandTolerance::EnergyOnly, tof_band_correlator.h; band_loss 0: every bin, the full-rate
+//      matched filter). What that guarantees: the band-limited correlation differs from the
+//      full-band one by at most band_loss of its peak at every lag (envelope, sidelobes and the
+//      earliest-peak decisions included); the matched-filter SNR drops by at most band_loss;
+//      dropping a real, even part of the cross-spectrum |S|^2 exp(-j w tau) leaves the
+//      noise-free correlation symmetric about tau (no bias). What it does not bound: the share of
+//      carrier (f^2-weighted) timing information dropped, filter().dropped_carrier_share(); the
+//      carrier CRLB of the band-limited correlator is the full band's / sqrt(1 - that share).
+//      Why energy only: an emission with abrupt edges (Khyam's chirp starts at cos 0 = 1) has
+//      leakage falling as 1/f^2 in power, so its f^2-weighted energy is spread evenly up to
+//      Nyquist and a carrier criterion would keep every bin at 1 MHz. For Khyam's 15 ms member
+//      (35-45 kHz, 1 MHz, 25 ms record) band_loss 1e-3 keeps 30.8-54.4 kHz (590 of 12 500 bins) and
+//      drops 0.64 % of the carrier information (CRLB x 1.003); on Khyam's trial with six echoes
+//      the TOF and position errors move by under 1 % (median) against band_loss 0
+//      (tests/engine/experiment_test.cpp, "band-limited correlator").
 //   3. Z[k] = X[k] conj(S[k]) on the band is shifted to baseband and inverse-transformed by a
 //      small complex FFT of size M (M >= 2 x band bins): the analytic correlation
 //      c_a(t) = (2/N) sum_band Z[k] exp(+j 2 pi k t / N) on a decimated lag grid of N/M samples.
@@ -81,7 +94,11 @@ struct XcorrOptions {
   double earliest_peak = 0.0;          // r in (0, 1]: earliest lobe above r x highest; 0: off
   double min_quality = -1.0;           // kNoPeak below this normalised correlation (-1: never)
   bool allow_partial_overlap = false;  // also search lags where the reference sticks out
-  double band_loss = 1e-4;             // band truncation tolerance (step 2 above), in (0, 0.1]
+  double band_loss = 1e-3;             // band truncation tolerance (step 2 above), in [0, 0.1]
+  // N of step 1; 0: automatic (above). Otherwise at least the automatic minimum (record_samples,
+  // or record + reference - 1 with allow_partial_overlap). The engine sets N = record_samples,
+  // where the N-point bins of white noise are independent (engine/channel.h, WhiteNoise).
+  int fft_size = 0;
   bool IsValid(std::string* error) const;
 };
 
@@ -108,12 +125,27 @@ class XcorrTofEstimator final : public TofEstimator {
 
   TofEstimate Estimate(const Signal& record) const override;
   XcorrResult EstimateDetailed(const Signal& record) const;
+
+  // The same from the record's spectrum instead of its samples: record_spectrum[k] must hold bin k
+  // of the record's fft_size()-point real FFT (zero-padded; engine/core/fft.h convention) for every
+  // k in [filter().band_lo(), filter().band_hi()] (no other bin is read), and record_start_s its
+  // start. Gives exactly what EstimateDetailed gives for that record, except quality, which needs
+  // the record's samples: it is NaN, and min_quality must be -1 (UpsimError otherwise; see
+  // NeedsSamples()). This is how the engine runs several estimators on one transform, or on a
+  // record it built in the band domain without ever making its samples.
+  XcorrResult EstimateFromSpectrum(const Complex* record_spectrum, double record_start_s) const;
+  // True when Estimate() needs the samples (min_quality > -1): EstimateFromSpectrum() refuses then.
+  bool NeedsSamples() const { return options_.min_quality > -1.0; }
+  int fft_size() const { return transform_->fft_size(); }
+  int record_samples() const { return record_samples_; }
   const char* type() const override { return "xcorr"; }
 
   const XcorrOptions& options() const { return options_; }
   const BandMatchedFilter& filter() const { return *filter_; }
 
  private:
+  XcorrResult Detect(const Complex* record_spectrum, double record_start_s, const Signal* record) const;
+
   XcorrOptions options_;
   Signal reference_meta_;  // rate and start (samples dropped)
   int reference_samples_ = 0;

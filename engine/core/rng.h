@@ -81,6 +81,19 @@ class RngStream {
   }
   double Normal(double mean, double sigma) { return mean + sigma * Normal(); }
 
+  // Random access: the pair of independent standard normals number `index` of the stream (Box-Muller
+  // on draws 2 index + 1 and 2 index + 2, with u1 in (0, 1] so that no draw is rejected). Does not
+  // move the stream; mixing it with the sequential draws above on one stream reuses draws.
+  void NormalPairAt(std::uint64_t index, double* a, double* b) const {
+    const std::uint64_t c = 2 * index;
+    const double u1 = ((SplitMix64(base_ + (c + 1) * kGamma) >> 11) + 1) * 0x1.0p-53;  // (0, 1]
+    const double u2 = (SplitMix64(base_ + (c + 2) * kGamma) >> 11) * 0x1.0p-53;
+    const double r = std::sqrt(-2.0 * std::log(u1));
+    const double t = 6.283185307179586476925286766559 * u2;
+    *a = r * std::cos(t);
+    *b = r * std::sin(t);
+  }
+
  private:
   static constexpr std::uint64_t kGamma = 0x9e3779b97f4a7c15ULL;
   std::uint64_t base_ = 0;

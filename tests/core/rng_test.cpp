@@ -48,3 +48,37 @@ TEST_CASE("Uniform draws lie in [0, 1) and UniformInt in [0, n)") {
   }
   for (int c : counts) CHECK(std::abs(c - 10000) < 500);  // > 5 sigma (sigma = 95)
 }
+
+TEST_CASE("NormalPairAt: random access to independent standard normal pairs") {
+  RngStream s(RngKey{11, 0, 0, 5, RngPurpose::kNoise, 2});
+  const int n = 100000;
+  double ma = 0, mb = 0, va = 0, vb = 0, ab = 0, a4 = 0, lag = 0, prev = 0;
+  for (int i = 0; i < n; ++i) {
+    double a, b;
+    s.NormalPairAt(static_cast<std::uint64_t>(i), &a, &b);
+    REQUIRE(std::isfinite(a));
+    REQUIRE(std::isfinite(b));
+    ma += a, mb += b, va += a * a, vb += b * b, ab += a * b, a4 += a * a * a * a, lag += a * prev;
+    prev = b;
+  }
+  const double tol = 5.0 / std::sqrt(n);
+  CHECK(std::abs(ma / n) < tol);
+  CHECK(std::abs(mb / n) < tol);
+  CHECK(std::abs(va / n - 1) < 5.0 * std::sqrt(2.0 / n));
+  CHECK(std::abs(vb / n - 1) < 5.0 * std::sqrt(2.0 / n));
+  CHECK(std::abs(ab / n) < tol);          // the two members of a pair are uncorrelated
+  CHECK(std::abs(lag / n) < tol);         // and so are consecutive pairs
+  CHECK(std::abs(a4 / n - 3) < 5.0 * std::sqrt(96.0 / n));  // Gaussian kurtosis (var of x^4 is 96)
+  // Random access: a pair does not depend on what was drawn before, nor does drawing move the stream.
+  double a1, b1, a2, b2;
+  s.NormalPairAt(12345, &a1, &b1);
+  RngStream t(RngKey{11, 0, 0, 5, RngPurpose::kNoise, 2});
+  const std::uint64_t first = t.NextU64();
+  t.NormalPairAt(12345, &a2, &b2);
+  CHECK(a1 == a2);
+  CHECK(b1 == b2);
+  CHECK(RngStream(RngKey{11, 0, 0, 5, RngPurpose::kNoise, 2}).NextU64() == first);
+  double a3, b3;
+  s.NormalPairAt(12346, &a3, &b3);
+  CHECK(a3 != a1);
+}

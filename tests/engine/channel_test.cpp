@@ -2,6 +2,9 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <vector>
+
+#include "engine/core/fft.h"
 
 #include "engine/core/units.h"
 
@@ -19,15 +22,58 @@ TEST_CASE("Record SNR gives Laureti's energy ratio") {
   CHECK(sigma_e * sigma_e == Approx(5.0 * sigma * sigma).epsilon(1e-12));
 }
 
-TEST_CASE("Added noise has the requested sigma and is reproducible") {
-  Signal a{1e6, 0.0, std::vector<double>(100000, 0.0)};
-  Signal b = a;
-  RngStream s1(RngKey{1, 2, 3, 4, RngPurpose::kNoise}), s2(RngKey{1, 2, 3, 4, RngPurpose::kNoise});
-  AddWhiteNoise(0.3, &s1, &a);
-  AddWhiteNoise(0.3, &s2, &b);
-  CHECK(a.samples == b.samples);
-  const double var = a.Energy() / a.samples.size();
-  CHECK(std::sqrt(var) == Approx(0.3).epsilon(0.01));  // sampling error ~0.2 %
+TEST_CASE("Added noise has the requested sigma, is white and Gaussian, and is reproducible") {
+  for (int n : {100000, 99999}) {  // even and odd L (the Nyquist bin)
+    Signal a{1e6, 0.0, std::vector<double>(n, 0.0)};
+    Signal b = a;
+    const RngKey key{1, 2, 3, 4, RngPurpose::kNoise};
+    WhiteNoise noise(n);
+    noise.AddTo(0.3, RngStream(key), &a);
+    noise.AddTo(0.3, RngStream(key), &b);
+    CHECK(a.samples == b.samples);
+    double m = 0, v = 0, k4 = 0, lag1 = 0, lag7 = 0;
+    for (int i = 0; i < n; ++i) {
+      const double x = a.samples[i] / 0.3;
+      m += x, v += x * x, k4 += x * x * x * x;
+      if (i >= 1) lag1 += x * a.samples[i - 1] / 0.3;
+      if (i >= 7) lag7 += x * a.samples[i - 7] / 0.3;
+    }
+    m /= n, v /= n, k4 /= n, lag1 /= n, lag7 /= n;
+    const double tol = 5.0 / std::sqrt(n);
+    CHECK(std::abs(m) < tol);
+    CHECK(std::abs(v - 1.0) < 5.0 * std::sqrt(2.0 / n));   // sigma as asked
+    CHECK(std::abs(lag1) < tol);                           // white: no correlation between samples
+    CHECK(std::abs(lag7) < tol);
+    CHECK(std::abs(k4 - 3.0) < 5.0 * std::sqrt(96.0 / n));  // Gaussian: kurtosis 3
+  }
+}
+
+TEST_CASE("Noise bins drawn alone are the DFT bins of the noise record") {
+  // The engine builds band-domain records from AddBins and time-domain records from AddTo: on any
+  // band the two must be the same noise.
+  for (int n : {25000, 4097}) {
+    const RngKey key{9, 0, 0, 31, RngPurpose::kNoise, 1};
+    WhiteNoise noise(n);
+    std::vector<double> e(n, 0.0);
+    noise.AddTo(0.02, RngStream(key), e.data());
+    RealFft fft(n);
+    const std::vector<Complex> spectrum = fft.Forward(e);
+    const int lo = n / 30, hi = n / 20;
+    std::vector<Complex> band(hi - lo + 1, Complex(0, 0));
+    noise.AddBins(0.02, RngStream(key), lo, hi, band.data());
+    double worst = 0, scale = 0.02 * std::sqrt(static_cast<double>(n));
+    for (int k = lo; k <= hi; ++k) worst = std::max(worst, std::abs(band[k - lo] - spectrum[k]) / scale);
+    CHECK(worst < 1e-12);
+    std::vector<Complex> edges(2, Complex(0, 0));  // DC (and Nyquist when L is even) are real
+    noise.AddBins(0.02, RngStream(key), 0, 0, &edges[0]);
+    noise.AddBins(0.02, RngStream(key), n / 2, n / 2, &edges[1]);
+    CHECK(std::abs(edges[0] - spectrum[0]) / scale < 1e-12);
+    CHECK(std::abs(edges[1] - spectrum[n / 2]) / scale < 1e-12);
+    CHECK(edges[0].imag() == 0.0);
+  }
+  std::vector<Complex> out(4);
+  CHECK_THROWS(WhiteNoise(100).AddBins(1.0, RngStream(RngKey{}), 48, 51, out.data()));  // past L/2
+  CHECK_THROWS(WhiteNoise(0));
 }
 
 TEST_CASE("Random echo delays respect the separation and the bounds") {

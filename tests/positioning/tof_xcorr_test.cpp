@@ -172,8 +172,12 @@ TEST_CASE("xcorr answers bad records with a status and refuses bad configuration
   b.refine = static_cast<TofRefine>(9);
   CHECK_FALSE(b.IsValid(&err));
   b = o;
-  b.band_loss = 0.0;
+  b.band_loss = -1e-3;
   CHECK_FALSE(b.IsValid(&err));
+  b.band_loss = 0.2;
+  CHECK_FALSE(b.IsValid(&err));
+  b.band_loss = 0.0;  // every bin: allowed
+  CHECK(b.IsValid(&err));
   b = o;
   b.window.min_tof_s = std::nan("");
   CHECK_FALSE(b.IsValid(&err));
@@ -215,4 +219,49 @@ TEST_CASE("xcorr with allow_partial_overlap finds an arrival that runs past the 
   const TofEstimate part = XcorrTofEstimator(ref, o, kRecord, kFs).Estimate(rec);
   REQUIRE(part.status == TofStatus::kOk);
   CHECK(std::abs(part.tof_s - tof) < 5e-9);
+}
+
+TEST_CASE("xcorr from the record's spectrum gives what it gives from the samples") {
+  const Signal ref = Reference();
+  const double rs = -0.1e-3;
+  XcorrOptions o;
+  o.earliest_peak = 0.8;
+  o.fft_size = kRecord;  // the engine's choice: N = the record length
+  XcorrTofEstimator est(ref, o, kRecord, kFs);
+  REQUIRE(est.fft_size() == kRecord);
+  REQUIRE_FALSE(est.NeedsSamples());
+  RealFft fft(kRecord);
+  for (int t = 0; t < 50; ++t) {
+    const double tof = 0.8e-3 + 17.3e-6 * t;
+    std::vector<double> y = Arrival(ref, tof, 0.3, rs);
+    const std::vector<double> echo = Arrival(ref, tof + 0.4e-3, 0.25, rs);
+    for (size_t i = 0; i < y.size(); ++i) y[i] += echo[i];
+    AddNoise(&y, 0.05, static_cast<std::uint64_t>(t), 77);
+    const Signal rec{kFs, rs, y};
+    const XcorrResult a = est.EstimateDetailed(rec);
+    std::vector<Complex> spectrum = fft.Forward(y);
+    // Only the band is read: poison every other bin.
+    for (int k = 0; k < static_cast<int>(spectrum.size()); ++k)
+      if (k < est.filter().band_lo() || k > est.filter().band_hi()) spectrum[k] = Complex(NAN, NAN);
+    const XcorrResult b = est.EstimateFromSpectrum(spectrum.data(), rs);
+    REQUIRE(a.estimate.status == b.estimate.status);
+    CHECK(a.estimate.tof_s == b.estimate.tof_s);  // the same transform, the same code: bit for bit
+    CHECK(a.envelope_tof_s == b.envelope_tof_s);
+    CHECK(std::isnan(b.estimate.quality));
+  }
+  // min_quality needs the samples: the spectrum entry refuses it.
+  XcorrOptions q = o;
+  q.min_quality = 0.5;
+  XcorrTofEstimator needs(ref, q, kRecord, kFs);
+  CHECK(needs.NeedsSamples());
+  std::vector<Complex> zeros(kRecord / 2 + 1);
+  CHECK_THROWS_AS(needs.EstimateFromSpectrum(zeros.data(), rs), UpsimError);
+  // fft_size below the record (or negative) is refused.
+  std::string error;
+  XcorrOptions small = o;
+  small.fft_size = kRecord - 1;
+  CHECK_FALSE(XcorrTofEstimator::IsValidSetup(ref, small, kRecord, kFs, &error));
+  CHECK(error.find("fft_size") != std::string::npos);
+  small.fft_size = -1;
+  CHECK_FALSE(XcorrTofEstimator::IsValidSetup(ref, small, kRecord, kFs, &error));
 }

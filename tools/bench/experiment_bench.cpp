@@ -41,8 +41,12 @@ trials: 10
 seed: 1
 )";
 
-double RunSeconds(const std::string& scene, int trials, int threads) {
+upsim::engine::RunOptions::RecordCounts counts;
+
+double RunSeconds(const std::string& scene, int trials, int threads, bool band_domain = true) {
   upsim::engine::RunOptions o;
+  o.band_domain_records = band_domain;
+  o.record_counts = &counts;
   o.scene_path = scene;
   o.output_path = (std::filesystem::temp_directory_path() / "upsim_bench_experiment.h5").string();
   o.data_dir = std::string(UPSIM_SOURCE_DIR) + "/data";
@@ -73,6 +77,7 @@ int main() {
     std::printf("threads %d: %.3f ms per trial, %.0f trials/s\n", threads, per_trial[threads] * 1e3,
                 1.0 / per_trial[threads]);
   }
+  std::printf("records: %lld band-domain, %lld time-domain\n", (long long)counts.band_domain, (long long)counts.time_domain);
   std::printf("speed-up on 2 threads: %.2f (target >= 1.8)\n", per_trial[1] / per_trial[2]);
   std::printf("target: >= 2500 trials/s on one thread (0.4 ms); NumPy/SciPy reference ~1.6 ms\n");
 
