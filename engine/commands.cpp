@@ -136,6 +136,7 @@ int CmdRun(const RunCmdOptions& o, std::ostream& out, std::ostream& err) {
   r.resume = o.resume;
   r.force = o.force;
   r.quiet = o.quiet;
+  r.band_domain_records = !o.time_domain;
   return RunExperiment(r, out, err);
 }
 

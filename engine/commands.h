@@ -37,6 +37,7 @@ struct RunCmdOptions {
   std::optional<std::uint64_t> seed;
   int threads = 0;  // 0: OpenMP's default
   bool resume = false, force = false, quiet = false;
+  bool time_domain = false;  // every record in the time domain (RunOptions::band_domain_records)
 };
 int CmdRun(const RunCmdOptions& options, std::ostream& out, std::ostream& err);
 

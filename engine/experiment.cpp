@@ -825,6 +825,7 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
     if (options.threads > 0) omp_set_num_threads(options.threads);
     Progress progress(options.quiet, err);
     int committed = 0;
+    RunOptions::RecordCounts counts;
     for (size_t k = 0; k < points.size(); ++k) {
       if (writer->IsComplete(static_cast<int>(k))) continue;
       if (options.stop_after_points >= 0 && committed >= options.stop_after_points) break;
@@ -840,13 +841,14 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
                                                                 : positioning::MirrorChoice::kInsideBounds;
       const PointResult result = runner.Run(&progress, static_cast<int>(points.size()));
       writer->WritePoint(result);
-      if (options.record_counts) {
-        options.record_counts->band_domain += runner.band_domain_records();
-        options.record_counts->time_domain += runner.time_domain_records();
-      }
+      counts.band_domain += runner.band_domain_records();
+      counts.time_domain += runner.time_domain_records();
       ++committed;
     }
-    if (!options.quiet) out << "wrote " << options.output_path << " (" << points.size() << " points)\n";
+    if (options.record_counts) *options.record_counts = counts;
+    if (!options.quiet)
+      out << "wrote " << options.output_path << " (" << points.size() << " points; receiver records made in the "
+          << "band domain: " << counts.band_domain << ", in the time domain: " << counts.time_domain << ")\n";
     return 0;
   } catch (const std::exception& e) {
     err << "upsim run: " << e.what() << "\n";

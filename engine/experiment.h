@@ -65,7 +65,8 @@ struct RunOptions {
   // Records built in the band domain where the point allows it (see "Band-domain records" above);
   // false: every record in the time domain (slower; the check that the band domain changes nothing).
   bool band_domain_records = true;
-  // When set, receives how many receiver records of the run were made in each domain.
+  // When set, receives how many receiver records of the run were made in each domain (also printed
+  // on the final line unless quiet).
   struct RecordCounts {
     std::int64_t band_domain = 0, time_domain = 0;
   }* record_counts = nullptr;

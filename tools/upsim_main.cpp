@@ -40,6 +40,8 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("--resume", run.resume, "finish an interrupted run of the same scene and seed");
   run_cmd->add_flag("--force", run.force, "overwrite an existing output file");
   run_cmd->add_flag("--quiet", run.quiet, "no progress output");
+  run_cmd->add_flag("--time-domain", run.time_domain,
+                    "make every record as samples (slower; the check that band-domain records change nothing)");
 
   std::string record;
   bool json = false;

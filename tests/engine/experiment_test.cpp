@@ -1,7 +1,9 @@
 // End-to-end tests of the trial loop: scene file -> RunExperiment -> HDF5 record -> RecordReader.
 #include "engine/experiment.h"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -361,4 +363,138 @@ trials: 20
   // and their 2E/N0 (same chirp, nearly the same path length) is within a factor 2 of each other.
   REQUIRE(p.links.two_e_over_n0.size() == 3u);
   for (double v : p.links.two_e_over_n0) CHECK(v > 0.5 * p.links.two_e_over_n0[0]);
+}
+
+namespace {
+
+// Khyam's trial (issue 6; tools/bench/experiment_bench.cpp): three simultaneous 15 ms orthogonal
+// chirps at 1 MHz, six random echoes per link, xcorr + earliest peak, trilateration. At the second
+// sweep point an echo later than about 4.6 ms runs past the 25 ms record (in about 60 % of trials).
+const char* kKhyamScene = R"(upsim: 1
+name: khyam_domains
+sample_rate_hz: 1000000
+duration_s: 0.025
+medium: {temperature_c: 23, air_absorption: none}
+room: {size_m: [6, 3, 3], reflection: 0}
+propagation: {model: direct}
+transmitters:
+  - {id: T1, position_m: [0.5, 1.0, 0.05], transducer: ideal}
+  - {id: T2, position_m: [3.5, 1.0, 0.05], transducer: ideal}
+  - {id: T3, position_m: [2.0, 2.5, 0.05], transducer: ideal}
+receivers:
+  - {id: R1, position_m: [2.0, 1.5, 1.0], transducer: ideal}
+waveforms:
+  base: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}
+access: {scheme: orthogonal_chirp, waveform: base}
+noise: {snr_db: 0, reference: record}
+multipath: {model: random_echoes, count: 6, reflection: 0.7, min_separation_s: 0.0001, max_excess_delay_s: 0.004}
+estimators:
+  - {name: cc_ep, type: xcorr, refine: parabolic, earliest_peak: 0.8}
+  - {name: cc_env, type: xcorr, refine: none, envelope: true, earliest_peak: 0.7}
+positioning: {architecture: passive, mirror: above}
+trials: 40
+seed: 3
+sweep: {grid: {multipath.max_excess_delay_s: [0.004, 0.005]}}
+)";
+
+}  // namespace
+
+TEST_CASE("Band-domain records give the estimates of time-domain records", "[experiment]") {
+  // Both domains draw the same noise bins (engine/channel.h) and the same echo delays; they differ
+  // only by the rendering kernel's error on the echoes (< 1e-5 of an echo) and rounding.
+  const std::string scene = WriteScene("khyam_domains.yaml", kKhyamScene);
+  RunOptions band = Options(scene, TempPath("band.h5")), time = Options(scene, TempPath("time.h5"));
+  RunOptions::RecordCounts band_counts, time_counts;
+  band.record_counts = &band_counts;
+  time.record_counts = &time_counts;
+  time.band_domain_records = false;
+  REQUIRE(Run(band) == 0);
+  REQUIRE(Run(time) == 0);
+  // Point 0 is all band domain; point 1 has records whose echoes overrun the record (time domain).
+  CHECK(band_counts.band_domain > 45);
+  CHECK(band_counts.time_domain > 10);
+  CHECK(band_counts.band_domain + band_counts.time_domain == 80);
+  CHECK(time_counts.band_domain == 0);
+  CHECK(time_counts.time_domain == 80);
+  const RecordReader a = RecordReader::Open(band.output_path), b = RecordReader::Open(time.output_path);
+  double worst_tof = 0, worst_position = 0;
+  int compared = 0;
+  for (int k : {0, 1}) {
+    const PointResult x = a.ReadPoint(k), y = b.ReadPoint(k);
+    RequireSame(x.truth_tof_s, y.truth_tof_s);
+    RequireSame(x.links.sigma, y.links.sigma);
+    for (size_t e = 0; e < x.estimators.size(); ++e) {
+      RequireSame(x.estimators[e].status, y.estimators[e].status);
+      for (size_t i = 0; i < x.estimators[e].tof_s.size(); ++i) {
+        const double u = x.estimators[e].tof_s[i], v = y.estimators[e].tof_s[i];
+        REQUIRE(std::isnan(u) == std::isnan(v));
+        if (!std::isnan(u)) {
+          worst_tof = std::max(worst_tof, std::abs(u - v));
+          ++compared;
+        }
+      }
+      for (size_t i = 0; i < x.estimators[e].position_m.size(); ++i) {
+        const double u = x.estimators[e].position_m[i], v = y.estimators[e].position_m[i];
+        REQUIRE(std::isnan(u) == std::isnan(v));
+        if (!std::isnan(u)) worst_position = std::max(worst_position, std::abs(u - v));
+      }
+    }
+  }
+  std::printf("band vs time domain: %d TOFs, largest difference %.3g s; positions %.3g m\n", compared, worst_tof,
+              worst_position);
+  CHECK(compared > 400);
+  CHECK(worst_tof < 1e-10);       // 0.1 ns, against a CRLB of about 40 ns
+  CHECK(worst_position < 1e-7);   // 0.1 um
+}
+
+TEST_CASE("The band-limited correlator changes Khyam's errors by under a few per cent", "[experiment]") {
+  // band_loss 1e-3 (the default: 590 of 12 500 bins) against 0 (every bin: the full-rate matched
+  // filter) on the same trials and noise (positioning/tof_xcorr.h step 2).
+  std::string text = kKhyamScene;
+  text = text.substr(0, text.find("sweep:"));
+  text.replace(text.find("trials: 40"), 10, "trials: 400");
+  text.replace(text.find("  - {name: cc_env"), text.find("positioning:") - text.find("  - {name: cc_env"), "");
+  std::string full = text;
+  full.replace(full.find("earliest_peak: 0.8}"), 19, "earliest_peak: 0.8, band_loss: 0}");
+  RunOptions o1 = Options(WriteScene("khyam_band.yaml", text), TempPath("khyam_band.h5"));
+  RunOptions o0 = Options(WriteScene("khyam_full.yaml", full), TempPath("khyam_full.h5"));
+  REQUIRE(Run(o1) == 0);
+  REQUIRE(Run(o0) == 0);
+  struct Errors {
+    double tof_rmse_inliers = 0, position_median = 0;
+    int outliers = 0;
+  };
+  auto errors = [](const std::string& path) {
+    const PointResult p = RecordReader::Open(path).ReadPoint(0);
+    Errors r;
+    double sum2 = 0;
+    int inliers = 0;
+    for (size_t i = 0; i < p.truth_tof_s.size(); ++i) {
+      const double d = p.estimators[0].tof_s[i] - p.truth_tof_s[i];
+      if (std::abs(d) < 2e-6) {
+        sum2 += d * d;
+        ++inliers;
+      } else {
+        ++r.outliers;
+      }
+    }
+    r.tof_rmse_inliers = std::sqrt(sum2 / inliers);
+    std::vector<double> e;
+    for (int n = 0; n < p.trials; ++n) {
+      double e2 = 0;
+      for (int a = 0; a < 3; ++a) e2 += std::pow(p.estimators[0].position_m[n * 3 + a] - p.truth_position_m[n * 3 + a], 2);
+      e.push_back(std::isnan(e2) ? 1e9 : std::sqrt(e2));
+    }
+    std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+    r.position_median = e[e.size() / 2];
+    return r;
+  };
+  const Errors band = errors(o1.output_path), every = errors(o0.output_path);
+  std::printf("Khyam, band_loss 1e-3 vs 0: TOF RMSE (|error| < 2 us) %.1f vs %.1f ns, outliers %d vs %d, median "
+              "position error %.4f vs %.4f mm\n",
+              band.tof_rmse_inliers * 1e9, every.tof_rmse_inliers * 1e9, band.outliers, every.outliers,
+              band.position_median * 1e3, every.position_median * 1e3);
+  CHECK(band.tof_rmse_inliers == Approx(every.tof_rmse_inliers).epsilon(0.02));
+  CHECK(band.position_median == Approx(every.position_median).epsilon(0.03));
+  CHECK(std::abs(band.outliers - every.outliers) <= 3 + every.outliers / 20);
 }

@@ -1,18 +1,26 @@
 // Benchmark of the trial loop on Khyam's experiment (issue 6): three simultaneous 15 ms orthogonal
 // chirps at 1 MHz, six random echoes per link, xcorr with the earliest-peak rule, trilateration.
-// Reports trials per second on one and two threads (the per-trial time is the difference of two
-// runs of different lengths, so scene preparation and file writing cancel out), and the ratio of
-// the trial time to what FFTW alone needs for the transforms a trial does.
+// Reports trials per second on one and two threads with band-domain records (the default) and on one
+// thread with time-domain records (--time-domain), the per-trial time being the difference of two
+// runs of different lengths (scene preparation and file writing cancel out), and the ratio of the
+// trial time to what FFTW alone needs for the transforms a trial does, and for those a full-rate
+// (1 MHz) implementation does.
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include "engine/core/fft.h"
+#include "engine/diagnostics.h"
 #include "engine/experiment.h"
+#include "engine/plan.h"
+#include "engine/prepare.h"
+#include "positioning/tof_xcorr.h"
 
 namespace {
 
@@ -63,39 +71,88 @@ double RunSeconds(const std::string& scene, int trials, int threads, bool band_d
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Median of three runs' per-trial times (the shared machine's speed drifts between runs).
+double PerTrial(const std::string& scene, int threads, bool band_domain) {
+  RunSeconds(scene, 20, threads, band_domain);  // warm-up
+  const int small = 100, large = band_domain ? 1100 : 400;
+  double t[3];
+  for (double& v : t) {
+    const double a = RunSeconds(scene, small, threads, band_domain);
+    const double b = RunSeconds(scene, large, threads, band_domain);
+    v = (b - a) / (large - small);
+  }
+  std::sort(t, t + 3);
+  return t[1];
+}
+
+double SecondsPerCall(const std::function<void()>& f, int reps) {
+  f();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int r = 0; r < reps; ++r) f();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
+}
+
 }  // namespace
 
 int main() {
   const std::string scene = (std::filesystem::temp_directory_path() / "upsim_bench_khyam.yaml").string();
   std::ofstream(scene) << kScene;
-  const int small = 100, large = 600;
-  double per_trial[3] = {0, 0, 0};
-  for (int threads : {1, 2}) {
-    RunSeconds(scene, 20, threads);  // warm-up
-    const double a = RunSeconds(scene, small, threads), b = RunSeconds(scene, large, threads);
-    per_trial[threads] = (b - a) / (large - small);
-    std::printf("threads %d: %.3f ms per trial, %.0f trials/s\n", threads, per_trial[threads] * 1e3,
-                1.0 / per_trial[threads]);
-  }
-  std::printf("records: %lld band-domain, %lld time-domain\n", (long long)counts.band_domain, (long long)counts.time_domain);
-  std::printf("speed-up on 2 threads: %.2f (target >= 1.8)\n", per_trial[1] / per_trial[2]);
-  std::printf("target: >= 2500 trials/s on one thread (0.4 ms); NumPy/SciPy reference ~1.6 ms\n");
 
-  // FFTW alone: the transforms of one trial are, per link (3), a forward real FFT of the record and
-  // an inverse of the correlation; the record is 25000 samples, padded to a fast size.
-  const int n = upsim::NextFastFftSize(25000 + 15000);
+  const double band1 = PerTrial(scene, 1, true);
+  const upsim::engine::RunOptions::RecordCounts band_counts = counts;
+  const double band2 = PerTrial(scene, 2, true);
+  const double time1 = PerTrial(scene, 1, false);
+  const upsim::engine::RunOptions::RecordCounts time_counts = counts;
+  std::printf("Khyam's trial (3 x 15 ms orthogonal chirps at 1 MHz, 6 echoes per link, xcorr + earliest peak,\n"
+              "trilateration); per-trial time = difference of two runs, median of three:\n");
+  std::printf("  band-domain records, 1 thread : %.3f ms per trial, %6.0f trials/s (target <= 0.4 ms, >= 2500/s)\n",
+              band1 * 1e3, 1 / band1);
+  std::printf("  band-domain records, 2 threads: %.3f ms per trial, %6.0f trials/s; speed-up %.2f (target >= 1.8)\n",
+              band2 * 1e3, 1 / band2, band1 / band2);
+  std::printf("  time-domain records, 1 thread : %.3f ms per trial, %6.0f trials/s (--time-domain; %.1f x slower)\n",
+              time1 * 1e3, 1 / time1, time1 / band1);
+  std::printf("  records made in the band / time domain: %lld / %lld (band runs), %lld / %lld (time runs)\n",
+              static_cast<long long>(band_counts.band_domain), static_cast<long long>(band_counts.time_domain),
+              static_cast<long long>(time_counts.band_domain), static_cast<long long>(time_counts.time_domain));
+  std::printf("  NumPy/SciPy reference (issue 6): about 1.6 ms per trial on one core\n");
+
+  // FFTW alone. The transforms a band-domain trial does: per link one complex inverse FFT of the
+  // correlator's decimated size M (the record's spectrum is built on the band, never transformed).
+  upsim::engine::PreparedScene prepared;
+  upsim::engine::Diagnostics diags;
+  if (!upsim::engine::PrepareScene(scene, std::string(UPSIM_SOURCE_DIR) + "/data", &prepared, &diags)) {
+    std::fprintf(stderr, "%s", diags.Format().c_str());
+    return 1;
+  }
+  const upsim::engine::PointPlan& plan = prepared.points[0].plan;
+  double fft_band = 0;
+  std::printf("  correlator bands (band_loss %g):", plan.estimators[0].specs[0].xcorr.band_loss);
+  for (size_t tx = 0; tx < plan.estimators[0].references.size(); ++tx) {
+    upsim::positioning::XcorrOptions xo = plan.estimators[0].specs[tx].xcorr;
+    xo.fft_size = plan.record_samples;
+    const upsim::positioning::XcorrTofEstimator est(plan.estimators[0].references[tx], xo, plan.record_samples,
+                                                    plan.sample_rate_hz);
+    const int m = est.filter().decimated_size();
+    std::printf(" %d bins (M = %d)", est.filter().band_bins(), m);
+    upsim::ComplexFft small(m);
+    upsim::FftwVector<upsim::Complex> in(m, upsim::Complex(0.5, 0.1)), out(m);
+    fft_band += SecondsPerCall([&] { small.Inverse(in.data(), out.data()); }, 4000);
+  }
+  std::printf("\n");
+  // What a full-rate implementation transforms: per link the record (25000 samples) padded to a fast
+  // size for the linear correlation with the 15 ms reference, forward and inverse.
+  const int n = upsim::NextFastFftSize(plan.record_samples + 15000);
   upsim::RealFft fft(n);
   upsim::FftwVector<double> x(n, 0.5), y(n);
   upsim::FftwVector<upsim::Complex> X(n / 2 + 1);
-  const int reps = 400;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int r = 0; r < reps; ++r) {
+  const double fft_full = 3 * SecondsPerCall([&] {
     fft.Forward(x.data(), X.data());
     fft.Inverse(X.data(), y.data());
-  }
-  const double fft_pair = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
-  const double fft_trial = 3 * fft_pair;
-  std::printf("FFTW alone: %.3f ms per trial (3 forward + 3 inverse real FFTs of %d points)\n", fft_trial * 1e3, n);
-  std::printf("trial time / FFTW time: %.1f\n", per_trial[1] / fft_trial);
+  }, 300);
+  std::printf("  FFTW alone, the transforms of a band-domain trial (3 complex inverse FFTs of size M): %.4f ms;\n"
+              "    trial time / that = %.1f\n", fft_band * 1e3, band1 / fft_band);
+  std::printf("  FFTW alone, a full-rate trial's transforms (3 forward + 3 inverse real FFTs of %d points): %.3f ms;\n"
+              "    band-domain trial time / that = %.2f, time-domain trial time / that = %.1f\n",
+              n, fft_full * 1e3, band1 / fft_full, time1 / fft_full);
   return 0;
 }
