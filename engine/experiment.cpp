@@ -771,6 +771,11 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
     std::vector<PreparedPoint>& points = prepared.points;
     const Scene& first = points[0].scene;
     const std::uint64_t seed = options.seed.value_or(first.seed);
+    for (size_t k = 0; k < points.size(); ++k)
+      if (points[k].scene.estimators.empty()) {
+        err << options.scene_path << ": no estimators: upsim run has nothing to estimate (add `estimators:`)\n";
+        return 2;
+      }
 
     // Every estimator of every point is built once before any work, so that a set-up an estimator
     // refuses (e.g. a template window outside its record) is a refusal (exit 2), not a failure

@@ -298,8 +298,9 @@ std::vector<KeySpec> BuildTable() {
   add(Row("estimators[].detector", KeyType::kEnum).Choices({"rectified", "envelope"}).Default("envelope")
           .When({"threshold"}).Meaning("Signal the threshold is applied to."));
   add(Row("estimators[].refine", KeyType::kEnum).Choices({"none", "parabolic"}).Default("parabolic")
-          .When({"xcorr", "phase_mvs", "fmcw", "template_xcorr"})
-          .Meaning("Sub-sample refinement of the peak: three-point parabolic fit, or none."));
+          .When({"xcorr", "fmcw", "template_xcorr"})
+          .Meaning("Sub-sample refinement of the peak: three-point parabolic fit, or none. (phase_mvs refines "
+                   "by the hop phases; its coarse correlation stage is Saad's, without refinement.)"));
   add(Row("estimators[].earliest_peak", KeyType::kNumber).Range(OpenFraction()).When({"xcorr", "phase_mvs"})
           .DefaultText("none: the highest peak")
           .Meaning("Search back from the highest peak for the earliest peak above this fraction of it (Saad "

@@ -1205,6 +1205,7 @@ class Parser {
   void ReadEstimators(const YAML::Node& list) {
     Scene& s = *scene_;
     if (!list.IsSequence()) return;
+    if (list.size() == 0) Error("estimators", "an empty list: give at least one estimator (or leave the key out)");
     std::map<std::string, std::string> names;
     const double record_samples = s.duration_s * s.sample_rate_hz;
     for (size_t i = 0; i < list.size(); ++i) {
@@ -1242,7 +1243,6 @@ class Parser {
           es.band_loss = r_.Num(e, pat, path, "band_loss");
           break;
         case EstimatorType::kPhaseMvs:
-          es.refine = static_cast<Refine>(r_.Enum(e, pat, path, "refine"));
           es.earliest_peak = r_.OptNum(e, path, "earliest_peak");
           es.reference = static_cast<CorrelationReference>(r_.Enum(e, pat, path, "reference"));
           es.window_samples = ToInt(r_.Int(e, pat, path, "window_samples"));

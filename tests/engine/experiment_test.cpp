@@ -164,6 +164,18 @@ TEST_CASE("A refused scene exits 2 before creating the output", "[experiment]") 
   CHECK(RunExperiment(o, out, err) == 2);
   CHECK(err.str().find("receivers[0].position_m") != std::string::npos);
   CHECK_FALSE(fs::exists(o.output_path));
+  // A scene without estimators validates (rir, waveform) but has nothing to run.
+  std::string none = kPassiveScene;
+  none.replace(none.find("estimators:"), none.find("positioning:") - none.find("estimators:"), "");
+  const std::string positioning = "positioning: {architecture: passive}";
+  none.replace(none.find(positioning), positioning.size(), "");
+  RunOptions n = Options(WriteScene("no_estimators.yaml", none), TempPath("never2.h5"));
+  fs::remove(n.output_path);
+  std::ostringstream out2, err2;
+  CHECK(RunExperiment(n, out2, err2) == 2);
+  INFO(err2.str());
+  CHECK(err2.str().find("no estimators") != std::string::npos);
+  CHECK_FALSE(fs::exists(n.output_path));
 }
 
 TEST_CASE("End to end: xcorr + parabolic on one noisy path approaches the carrier CRLB", "[experiment]") {

@@ -538,6 +538,17 @@ TEST_CASE("noise, multipath and estimator options are checked against the scene"
   CHECK(blank.Has(24, "estimators[0].blanking_s = 0.05: not shorter than the record"));
   const Result ep = Parse(Replace(24, "  - {name: cc, type: xcorr, earliest_peak: 1.5}"), "earliest_peak_range");
   CHECK(ep.Has(24, "estimators[0].earliest_peak = 1.5: must be in (0, 1]"));
+  const Result bl = Parse(Replace(24, "  - {name: cc, type: xcorr, band_loss: 0.2}"), "band_loss_range");
+  CHECK(bl.Has(24, "estimators[0].band_loss = 0.2: must be in [0, 0.1]"));
+  const Result bl_type = Parse(Replace(24, "  - {name: t, type: threshold, band_loss: 0.01}"), "band_loss_type");
+  CHECK(bl_type.Has(24, "estimators[0].band_loss = 0.01: applies to type xcorr only, not threshold"));
+  // phase_mvs refines by hop phases; a refine key on it would be silently ignored, so it is refused.
+  const Result pm_refine = Parse(Replace(24, "  - {name: pm, type: phase_mvs, refine: parabolic}", Replace(21, fhss)),
+                                 "phase_mvs_refine");
+  CHECK(pm_refine.Has(24, "estimators[0].refine = parabolic: applies to type xcorr, fmcw, template_xcorr only, not "
+                          "phase_mvs"));
+  const Result empty = Parse(Replace(24, "", Replace(23, "estimators: []")), "no_estimators");
+  CHECK(empty.Has(23, "estimators = []: an empty list: give at least one estimator (or leave the key out)"));
 }
 
 TEST_CASE("empty transmitter or receiver lists are refused", "[scene]") {
