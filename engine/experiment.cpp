@@ -799,6 +799,8 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
     header.scene_yaml = doc.text;
     header.scene_path = options.scene_path;
     if (options.trials) header.overrides = "--trials " + std::to_string(*options.trials);
+    // Time-domain records differ from band-domain ones by rounding (1e-12 s): a resume must not mix them.
+    if (!options.band_domain_records) header.overrides += std::string(header.overrides.empty() ? "" : " ") + "--time-domain";
     header.total_points = static_cast<int>(points.size());
     header.error_thresholds_m = DefaultErrorThresholds(points[0].plan.wavelength_m);
     RecordGeometry geo;
