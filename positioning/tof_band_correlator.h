@@ -125,7 +125,8 @@ class RecordTransform {
 // grid such that the reference's dropped share of its energy sum |S|^2 is at most `energy` AND
 // of its carrier energy sum f^2 |S|^2 at most `carrier` (half of each per side). 0 keeps every bin
 // that is not exactly zero; infinity disables a criterion. The energy share bounds the change of
-// the correlation (and of its envelope) at EVERY lag: |c_band(t) - c_full(t)| <= energy x c(0);
+// the reference's autocorrelation (the noise-free response to one arrival) and of its envelope at
+// EVERY lag: |c_band(t) - c_full(t)| <= energy x c_full(0);
 // the carrier share is the share of the carrier (Fisher) timing information dropped, so the carrier
 // CRLB of the band-limited correlator is the full band's / sqrt(1 - carrier share).
 struct BandTolerance {

@@ -52,7 +52,7 @@ struct TemplateXcorrOptions {
   double max_jitter_s = 20e-6;     // pulse-pulse search half-width, >= 0
   double max_tof_change_s = 2e-3;  // echo search half-width around the template's echo, > 0
   TofRefine refine = TofRefine::kParabolic;
-  double band_loss = 1e-4;  // as in tof_xcorr.h
+  double band_loss = 1e-4;  // energy AND carrier share (BandTolerance::Both, tof_band_correlator.h)
   bool IsValid(std::string* error) const;
 };
 

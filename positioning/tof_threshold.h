@@ -46,7 +46,7 @@ struct ThresholdOptions {
   double noise_window_s = 1e-3;       // leading noise-only part of the record (kNoiseMultiple), > 0
   double fraction_of_max = 0.5;       // level = this x max (kFractionOfMax), in (0, 1]
   double delay_compensation_s = 0.0;  // subtracted from the crossing time (calibrated rise time)
-  double band_loss = 1e-4;            // envelope detector: band tolerance as in tof_xcorr.h
+  double band_loss = 1e-4;            // envelope detector: energy AND carrier share (BandTolerance::Both)
   bool IsValid(std::string* error) const;
 };
 

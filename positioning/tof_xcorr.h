@@ -11,9 +11,9 @@
 //   2. The reference spectrum S[k] is kept only on the band [k_lo, k_hi]: the smallest
 //      contiguous band whose dropped energy sum |S|^2 is at most band_loss of the total
 //      (BandTolerance::EnergyOnly, tof_band_correlator.h; band_loss 0: every bin, the full-rate
-//      matched filter). What that guarantees: the band-limited correlation differs from the
-//      full-band one by at most band_loss of its peak at every lag (envelope, sidelobes and the
-//      earliest-peak decisions included); the matched-filter SNR drops by at most band_loss;
+//      matched filter). What that guarantees: the noise-free response to one arrival (the reference's band-limited
+//      autocorrelation) differs from the full-band one by at most band_loss of its peak at every
+//      lag, envelope and sidelobes included; the matched-filter SNR drops by at most band_loss;
 //      dropping a real, even part of the cross-spectrum |S|^2 exp(-j w tau) leaves the
 //      noise-free correlation symmetric about tau (no bias). What it does not bound: the share of
 //      carrier (f^2-weighted) timing information dropped, filter().dropped_carrier_share(); the
