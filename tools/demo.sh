@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# The main job on the shipped default scene: installs what is missing, builds, validates the
+# The main job on the shipped default scene: installs what is missing, builds the CLI, validates the
 # scene, runs the experiment into out/default.h5, prints the summary table and writes plots.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash tools/build.sh > build.log 2>&1 || { tail -50 build.log; echo "build failed (see build.log)" >&2; exit 1; }
+bash tools/build.sh upsim > build.log 2>&1 || { tail -50 build.log; echo "build failed (see build.log)" >&2; exit 1; }
 mkdir -p out
 build/bin/upsim validate scenes/default.yaml
 build/bin/upsim run scenes/default.yaml -o out/default.h5 --force "$@"
