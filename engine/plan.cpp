@@ -1,5 +1,6 @@
 #include "engine/plan.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -254,6 +255,19 @@ bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* 
     p.receivers.push_back(std::move(rp));
   }
   if (diags->errors().size() != errors_before) return false;
+  // The rendering passband (acoustics/render.h: fractional delays are exact below it and roll off
+  // above it): it must hold the signals, not only the transducers' bands (ideal ones have none).
+  // 1.2 x the highest of every emission's nominal band top and every transducer's upper edge, at
+  // least fs / 8 and at most 0.4 fs. Every delayed copy of the point uses it: the room's images, the
+  // random echoes, the reflectors, the feedthrough and the jitter.
+  {
+    double f_high = 0.0;
+    for (const TransmitterPlan& tp : p.transmitters)
+      f_high = std::max({f_high, wf::HighestFrequencyHz(tp.spec), tp.transducer.HighestFrequencyHz()});
+    for (const ReceiverPlan& rp : p.receivers) f_high = std::max(f_high, rp.transducer.HighestFrequencyHz());
+    const double fs = scene.sample_rate_hz;
+    prop.passband_hz = std::min(0.4 * fs, std::max(fs / 8.0, 1.2 * f_high));
+  }
   if (!p.transmitters.empty() && p.transmitters[0].nominal_center_hz > 0)
     p.wavelength_m = p.speed_of_sound_m_s / p.transmitters[0].nominal_center_hz;
 

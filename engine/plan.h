@@ -17,6 +17,10 @@
 //   * template_xcorr's template record is a noise-free record with the receiver moved along the
 //     line from the transmitter to template_distance_m (a calibration at a known distance), and
 //     its template TOF the true TOF there (engine/experiment.cpp).
+//   * The rendering passband (propagation.passband_hz, acoustics/render.h) is 1.2 x the highest
+//     frequency of the emissions' nominal bands and of the transducers' bands, at least fs / 8
+//     and at most 0.4 fs, so that every delayed copy (images, echoes, reflectors, feedthrough,
+//     jitter) is exact where the signals are, also at low sample rates (Saad's 117.5 kHz).
 //   * With `access: {scheme: tdm}` every estimator's search window ends one slot after its own
 //     transmitter's start (unless max_tof_s says otherwise), so that a link never takes the next
 //     slot's emission for its own.

@@ -12,6 +12,7 @@
 
 #include "engine/commands.h"
 #include "engine/hdf5.h"
+#include "engine/prepare.h"
 #include "acoustics/transducer.h"
 #include <cmath>
 
@@ -198,4 +199,32 @@ TEST_CASE("threshold's noise window is a scene key, refused when not inside the 
   CHECK(r.err.find(path + ":15: estimators[1].noise_window_s = 0:") != std::string::npos);
   path = Write("noise_window_ok.yaml", SceneText(chirp, "  - {name: t, type: threshold, noise_window_s: 0.0005}\n"));
   CHECK(Validate(path).code == 0);
+}
+
+TEST_CASE("The rendering passband holds the signals, also at a low sample rate", "[plan]") {
+  // Saad's FHSS (29.1-36.46 kHz) at 117.5 kHz with ideal transducers: fs / 8 = 14.7 kHz would
+  // leave the signals where the fractional-delay kernel rolls off (0.95 and 25 mrad at 37 kHz).
+  auto plan_of = [](const std::string& name, const std::string& waveforms, int fs) {
+    Diagnostics diags;
+    PreparedScene prepared;
+    const std::string path = Write(name, SceneText(waveforms, kXcorr, fs));
+    const bool ok = PrepareScene(path, std::string(UPSIM_SOURCE_DIR) + "/data", &prepared, &diags);
+    INFO(diags.Format());
+    REQUIRE(ok);
+    return prepared.points[0].plan;
+  };
+  const PointPlan saad = plan_of(
+      "saad_rate.yaml",
+      "  w: {type: fhss, f_low_hz: 29100, slot_spacing_hz: 460, n_slots: 16, n_hops: 8, hop_duration_s: 0.0022}\n",
+      117500);
+  CHECK(saad.propagation.passband_hz == Approx(1.2 * (29100 + 16 * 460)));
+  CHECK(saad.propagation.passband_hz <= 0.4 * 117500);
+  // At 1 MHz a 35-45 kHz chirp keeps the default fs / 8.
+  const PointPlan khyam = plan_of(
+      "khyam_rate.yaml", "  w: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}\n", 1000000);
+  CHECK(khyam.propagation.passband_hz == Approx(125000));
+  // Never above 0.4 fs (the kernel's limit), even when the signals come closer to Nyquist.
+  const PointPlan tight = plan_of(
+      "tight_rate.yaml", "  w: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}\n", 100000);
+  CHECK(tight.propagation.passband_hz == Approx(40000));
 }
