@@ -25,7 +25,8 @@ WhiteNoise::WhiteNoise(int record_samples) : n_(record_samples) {
 }
 
 void WhiteNoise::AddBins(double sigma, const RngStream& stream, int k_lo, int k_hi, Complex* bins) const {
-  if (!(sigma > 0.0)) return;
+  if (!std::isfinite(sigma) || sigma < 0.0) throw UpsimError("WhiteNoise: sigma must be finite and >= 0");
+  if (sigma == 0.0) return;
   if (k_lo < 0 || k_hi > n_ / 2 || k_lo > k_hi) throw UpsimError("WhiteNoise::AddBins: bins outside [0, L/2]");
   const double complex_scale = sigma * std::sqrt(0.5 * n_), real_scale = sigma * std::sqrt(static_cast<double>(n_));
   const bool even = n_ % 2 == 0;
@@ -41,7 +42,8 @@ void WhiteNoise::AddBins(double sigma, const RngStream& stream, int k_lo, int k_
 }
 
 void WhiteNoise::AddTo(double sigma, const RngStream& stream, double* samples) const {
-  if (!(sigma > 0.0)) return;
+  if (!std::isfinite(sigma) || sigma < 0.0) throw UpsimError("WhiteNoise: sigma must be finite and >= 0");
+  if (sigma == 0.0) return;
   // Per-thread scratch (no allocation or page faults per call after the first).
   thread_local FftwVector<Complex> bins;
   thread_local FftwVector<double> e;

@@ -56,6 +56,7 @@ class WhiteNoise {
   explicit WhiteNoise(int record_samples);
   int record_samples() const { return n_; }
 
+  // sigma must be finite and >= 0 (UpsimError otherwise; 0 adds nothing).
   // bins[k - k_lo] += sigma-scaled noise bin k, for k in [k_lo, k_hi] (0 <= k_lo <= k_hi <= L/2).
   void AddBins(double sigma, const RngStream& stream, int k_lo, int k_hi, Complex* bins) const;
   // samples[0..L) += the noise record (all bins drawn, one inverse real FFT of L points).

@@ -542,7 +542,10 @@ class PointRunner {
           }
         }
     any_spectral_ = band_lo_ <= band_hi_;
-    band_domain_ = band_domain_allowed_ && all && any_spectral_ && !(scene_.noise.jitter_s > 0);
+    // The phasors are exact delays at every frequency; the time-domain copies are exact only below
+    // the rendering kernel's passband (acoustics/render.h): so the band must lie below it.
+    const bool below_passband = band_hi_ * plan_.sample_rate_hz / L <= kernel_.passband_hz();
+    band_domain_ = band_domain_allowed_ && all && any_spectral_ && below_passband && !(scene_.noise.jitter_s > 0);
     if (any_spectral_ && !record_fft_) record_fft_ = std::make_shared<RealFft>(L);
   }
 
@@ -609,14 +612,18 @@ class PointRunner {
         for (int tx = 0; tx < n_tx_; ++tx) {
           const Complex* src = delays[tx].empty() ? nullptr : c.echo_band[rx][tx].data();
           for (double d : delays[tx]) {
-            // reflection x exp(-2 pi i k D / L), D the shift in samples, by recurrence from k = band_lo.
+            // reflection x exp(-2 pi i k D / L), D the shift in samples, by recurrence from k = band_lo
+            // (re-seeded every 256 bins against rounding drift, as BandMatchedFilter::Analytic).
             const double shift = d * fs + c.echo_residual[rx][tx];
             const double w = -2.0 * kPi * shift / L;
             const Complex step = std::polar(1.0, w);
-            Complex p = std::polar(reflection, w * band_lo_);
-            for (int k = 0; k < K; ++k) {
-              b[k] += positioning::Mul(src[k], p);
-              p = positioning::Mul(p, step);
+            for (int k0 = 0; k0 < K; k0 += 256) {
+              Complex p = std::polar(reflection, std::fmod(w * (band_lo_ + k0), 2.0 * kPi));
+              const int k1 = std::min(K, k0 + 256);
+              for (int k = k0; k < k1; ++k) {
+                b[k] += positioning::Mul(src[k], p);
+                p = positioning::Mul(p, step);
+              }
             }
           }
         }

@@ -29,8 +29,12 @@
 // draws the same bins in either domain). That is the time-domain record's band exactly, but for
 // the rendering kernel's error on the echoes (acoustics/render.h, below 1e-5 of the echo) and
 // rounding: tests/engine/experiment_test.cpp runs both domains on one seed and compares the
-// estimates. A trial whose echo would run past the record's end (the time domain drops that part,
-// a phasor would wrap it to the start) is made in the time domain. Time-domain records are
+// estimates. A receiver's record is made in the time domain instead when one of its echoes would
+// run past the record's end (the time domain drops that part, a phasor would wrap it to the start),
+// and every record of a point is when the band reaches above the rendering passband (there the
+// time-domain copies roll off and the phasors do not) or with jitter. The band domain needs the
+// correlators on the record's own L-point grid (xcorr's fft_size = L, set by the engine): for a
+// record length with large prime factors FFTW is a few times slower than at NextFastFftSize. Time-domain records are
 // transformed once, and every xcorr estimator reads that one spectrum.
 //
 // Reproducibility: every random draw comes from an RngStream keyed by (seed, point, target,

@@ -305,10 +305,11 @@ std::vector<KeySpec> BuildTable() {
           .DefaultText("none: the highest peak")
           .Meaning("Search back from the highest peak for the earliest peak above this fraction of it (Saad "
                    "III-B2, Khyam 5)."));
-  add(Row("estimators[].band_loss", KeyType::kNumber).Range(Closed(0, 0.1)).Default("0.001").When({"xcorr"})
+  add(Row("estimators[].band_loss", KeyType::kNumber).Range(Closed(0, 0.1)).Default("0.001").When({"xcorr", "phase_mvs"})
           .Meaning("The correlator works on the band holding all but this share of the reference's energy "
-                   "(positioning/tof_xcorr.h step 2): the response to one arrival moves by at most this share "
-                   "of its peak at any lag. 0: every bin, the full-rate matched filter (slow at high sample rates)."));
+                   "(positioning/tof_xcorr.h step 2): its response to an arrival of the reference itself moves "
+                   "by at most this share of its peak at any lag (phase_mvs: of its coarse correlation stage). 0: every bin but exactly "
+                   "zero ones, the full-rate matched filter (slow at high sample rates)."));
   add(Row("estimators[].reference", KeyType::kEnum).Choices({"emission", "filtered"}).Default("emission")
           .When(kCorr).Meaning("Correlate with the emission, or with its transducer-filtered version."));
   add(Row("estimators[].envelope", KeyType::kBool).Default("false").When({"xcorr"})

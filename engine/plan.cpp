@@ -311,6 +311,7 @@ bool BuildPointPlan(const Scene& scene, const std::string& data_dir, PointPlan* 
         spec.phase_mvs.xcorr.window = window;
         if (s.earliest_peak) spec.phase_mvs.xcorr.earliest_peak = *s.earliest_peak;
         spec.phase_mvs.window_samples = s.window_samples;
+        spec.phase_mvs.xcorr.band_loss = s.band_loss;
         break;
       case EstimatorType::kFmcw:
         spec.type = "fmcw";  // the beat spectrum has no TOF window: blanking_s and max_tof_s do not apply

@@ -570,6 +570,15 @@ RecordWriter RecordWriter::OpenForResume(const std::string& path, const RecordHe
   if (h.seed != expected.seed) mismatch("seed");
   if (h.overrides != expected.overrides) mismatch("overrides");
   if (h.total_points != expected.total_points) mismatch("total_points");
+  // Another build may draw or estimate differently (e.g. a changed noise model): a resume must not
+  // mix the points of two builds in one file.
+  const std::string version = expected.upsim_version.empty() ? UPSIM_VERSION : expected.upsim_version;
+  const std::string commit = expected.git_commit.empty() ? UPSIM_GIT_COMMIT : expected.git_commit;
+  if (h.upsim_version != version || h.git_commit != commit)
+    throw UpsimError("cannot resume " + path + ": it was written by upsim " + h.upsim_version + " (commit " +
+                     h.git_commit + "), this is upsim " + version + " (commit " + commit +
+                     "): its points and this run's would come from two builds (resume with the build "
+                     "that started it, or start again with --force)");
   RemoveQuietly(TempPath(path));  // left by an interrupted commit
   RecordWriter writer;
   writer.path_ = path;

@@ -189,7 +189,8 @@ class RecordWriter {
   static RecordWriter Create(const std::string& path, const RecordHeader& header,
                              const RecordWriterOptions& options = {});
   // Opens an existing record to add its missing points. The file's scene_yaml,
-  // seed, overrides and total_points must equal expected's (UpsimError naming
+  // seed, overrides and total_points must equal expected's, and upsim_version and git_commit
+  // this build's (or expected's when set) (UpsimError naming
   // the first difference otherwise); the file's header is kept as it is.
   static RecordWriter OpenForResume(const std::string& path, const RecordHeader& expected,
                                     const RecordWriterOptions& options = {});

@@ -1246,6 +1246,7 @@ class Parser {
           es.earliest_peak = r_.OptNum(e, path, "earliest_peak");
           es.reference = static_cast<CorrelationReference>(r_.Enum(e, pat, path, "reference"));
           es.window_samples = ToInt(r_.Int(e, pat, path, "window_samples"));
+          es.band_loss = r_.Num(e, pat, path, "band_loss");
           if (r_.Good(e, path, "window_samples") && record_samples > 0 && es.window_samples > record_samples) {
             Error(path + ".window_samples", "larger than the record (" + Fmt(std::ceil(record_samples)) +
                                                 " samples = duration_s x sample_rate_hz)");

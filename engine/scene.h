@@ -223,7 +223,7 @@ struct EstimatorSpec {
   std::optional<double> earliest_peak;  // xcorr, phase_mvs
   CorrelationReference reference = CorrelationReference::kEmission;
   bool envelope = false;
-  double band_loss = 1e-3;  // xcorr: positioning/tof_xcorr.h step 2
+  double band_loss = 1e-3;  // xcorr, phase_mvs (its coarse stage): positioning/tof_xcorr.h step 2
   // phase_mvs
   int window_samples = 400;
   // fmcw

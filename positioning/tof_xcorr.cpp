@@ -73,6 +73,14 @@ XcorrResult XcorrTofEstimator::EstimateDetailed(const Signal& record) const {
 
 XcorrResult XcorrTofEstimator::EstimateFromSpectrum(const Complex* record_spectrum, double record_start_s) const {
   if (NeedsSamples()) throw UpsimError("xcorr: EstimateFromSpectrum with min_quality > -1 (quality needs the samples)");
+  // What IsUsableRecord checks of samples, on the band: finite, not all zero.
+  bool any = false;
+  for (int k = filter_->band_lo(); k <= filter_->band_hi(); ++k) {
+    const Complex& v = record_spectrum[k];
+    if (!std::isfinite(v.real()) || !std::isfinite(v.imag())) return XcorrResult{};
+    any = any || v != Complex(0.0, 0.0);
+  }
+  if (!any) return XcorrResult{};
   return Detect(record_spectrum, record_start_s, nullptr);
 }
 

@@ -8,12 +8,12 @@
 //   1. One real FFT of the record, zero-padded to N (N = NextFastFftSize(record_samples), or
 //      NextFastFftSize(record_samples + reference_samples - 1) with allow_partial_overlap; or
 //      options.fft_size). EstimateFromSpectrum() takes that spectrum from the caller instead.
-//   2. The reference spectrum S[k] is kept only on the band [k_lo, k_hi]: the smallest
-//      contiguous band whose dropped energy sum |S|^2 is at most band_loss of the total
-//      (BandTolerance::EnergyOnly, tof_band_correlator.h; band_loss 0: every bin, the full-rate
-//      matched filter). What that guarantees: the noise-free response to one arrival (the reference's band-limited
-//      autocorrelation) differs from the full-band one by at most band_loss of its peak at every
-//      lag, envelope and sidelobes included; the matched-filter SNR drops by at most band_loss;
+//   2. The reference spectrum S[k] is kept only on a band [k_lo, k_hi]: bins are trimmed from each
+//      end while the dropped energy sum |S|^2 stays within band_loss / 2 of the total per side
+//      (BandTolerance::EnergyOnly, tof_band_correlator.h; band_loss 0: every bin but exactly zero
+//      ones, the full-rate matched filter). What that guarantees: the noise-free response to an
+//      arrival of the reference itself (its band-limited autocorrelation) differs from the
+//      full-band one by at most band_loss of its peak at every lag, envelope and sidelobes included; the matched-filter SNR drops by at most band_loss;
 //      dropping a real, even part of the cross-spectrum |S|^2 exp(-j w tau) leaves the
 //      noise-free correlation symmetric about tau (no bias). What it does not bound: the share of
 //      carrier (f^2-weighted) timing information dropped, filter().dropped_carrier_share(); the
@@ -22,9 +22,10 @@
 //      leakage falling as 1/f^2 in power, so its f^2-weighted energy is spread evenly up to
 //      Nyquist and a carrier criterion would keep every bin at 1 MHz. For Khyam's 15 ms member
 //      (35-45 kHz, 1 MHz, 25 ms record) band_loss 1e-3 keeps 30.8-54.4 kHz (590 of 12 500 bins) and
-//      drops 0.64 % of the carrier information (CRLB x 1.003); on Khyam's trial with six echoes
-//      the TOF and position errors move by under 1 % (median) against band_loss 0
-//      (tests/engine/experiment_test.cpp, "band-limited correlator").
+//      drops 0.64 % of the carrier information (CRLB x 1.003) (tests/engine/plan_test.cpp); on
+//      Khyam's trial with six echoes, against band_loss 0 on the same noise, the inliers' TOF RMSE
+//      rose 0.7 % and the median location error 0.3 % in 400 trials (tests/engine/experiment_test.cpp,
+//      which allows 2 % and 3 %).
 //   3. Z[k] = X[k] conj(S[k]) on the band is shifted to baseband and inverse-transformed by a
 //      small complex FFT of size M (M >= 2 x band bins): the analytic correlation
 //      c_a(t) = (2/N) sum_band Z[k] exp(+j 2 pi k t / N) on a decimated lag grid of N/M samples.
@@ -131,8 +132,9 @@ class XcorrTofEstimator final : public TofEstimator {
   // k in [filter().band_lo(), filter().band_hi()] (no other bin is read), and record_start_s its
   // start. Gives exactly what EstimateDetailed gives for that record, except quality, which needs
   // the record's samples: it is NaN, and min_quality must be -1 (UpsimError otherwise; see
-  // NeedsSamples()). This is how the engine runs several estimators on one transform, or on a
-  // record it built in the band domain without ever making its samples.
+  // NeedsSamples()). kInvalidInput when a band bin is not finite or the band is all zero (the
+  // spectrum's counterpart of a NaN or all-zero record). This is how the engine runs several
+  // estimators on one transform, or on a record it built in the band domain without its samples.
   XcorrResult EstimateFromSpectrum(const Complex* record_spectrum, double record_start_s) const;
   // True when Estimate() needs the samples (min_quality > -1): EstimateFromSpectrum() refuses then.
   bool NeedsSamples() const { return options_.min_quality > -1.0; }

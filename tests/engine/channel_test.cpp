@@ -74,6 +74,11 @@ TEST_CASE("Noise bins drawn alone are the DFT bins of the noise record") {
   std::vector<Complex> out(4);
   CHECK_THROWS(WhiteNoise(100).AddBins(1.0, RngStream(RngKey{}), 48, 51, out.data()));  // past L/2
   CHECK_THROWS(WhiteNoise(0));
+  std::vector<double> x(100, 0.0);
+  CHECK_THROWS(WhiteNoise(100).AddTo(std::nan(""), RngStream(RngKey{}), x.data()));  // never "no noise"
+  CHECK_THROWS(WhiteNoise(100).AddTo(-1.0, RngStream(RngKey{}), x.data()));
+  WhiteNoise(100).AddTo(0.0, RngStream(RngKey{}), x.data());
+  CHECK(x == std::vector<double>(100, 0.0));
 }
 
 TEST_CASE("Random echo delays respect the separation and the bounds") {

@@ -411,52 +411,157 @@ sweep: {grid: {multipath.max_excess_delay_s: [0.004, 0.005]}}
 
 }  // namespace
 
-TEST_CASE("Band-domain records give the estimates of time-domain records", "[experiment]") {
-  // Both domains draw the same noise bins (engine/channel.h) and the same echo delays; they differ
-  // only by the rendering kernel's error on the echoes (< 1e-5 of an echo) and rounding.
-  const std::string scene = WriteScene("khyam_domains.yaml", kKhyamScene);
-  RunOptions band = Options(scene, TempPath("band.h5")), time = Options(scene, TempPath("time.h5"));
-  RunOptions::RecordCounts band_counts, time_counts;
-  band.record_counts = &band_counts;
-  time.record_counts = &time_counts;
+namespace {
+
+struct DomainComparison {
+  RunOptions::RecordCounts band, time;
+  double worst_tof_s = 0, worst_position_m = 0;
+  int compared = 0;
+};
+
+// Runs a scene with band-domain records allowed and with time-domain records only (same seed), and
+// requires the same statuses, NaNs and truth; returns the largest differences.
+DomainComparison CompareDomains(const std::string& name, const std::string& text) {
+  const std::string scene = WriteScene(name + ".yaml", text);
+  RunOptions band = Options(scene, TempPath(name + "_band.h5")), time = Options(scene, TempPath(name + "_time.h5"));
+  DomainComparison c;
+  band.record_counts = &c.band;
+  time.record_counts = &c.time;
   time.band_domain_records = false;
   REQUIRE(Run(band) == 0);
   REQUIRE(Run(time) == 0);
-  // Point 0 is all band domain; point 1 has records whose echoes overrun the record (time domain).
-  CHECK(band_counts.band_domain > 45);
-  CHECK(band_counts.time_domain > 10);
-  CHECK(band_counts.band_domain + band_counts.time_domain == 80);
-  CHECK(time_counts.band_domain == 0);
-  CHECK(time_counts.time_domain == 80);
   const RecordReader a = RecordReader::Open(band.output_path), b = RecordReader::Open(time.output_path);
-  double worst_tof = 0, worst_position = 0;
-  int compared = 0;
-  for (int k : {0, 1}) {
+  REQUIRE(a.CompletedPoints() == b.CompletedPoints());
+  for (int k : a.CompletedPoints()) {
     const PointResult x = a.ReadPoint(k), y = b.ReadPoint(k);
     RequireSame(x.truth_tof_s, y.truth_tof_s);
     RequireSame(x.links.sigma, y.links.sigma);
     for (size_t e = 0; e < x.estimators.size(); ++e) {
       RequireSame(x.estimators[e].status, y.estimators[e].status);
-      for (size_t i = 0; i < x.estimators[e].tof_s.size(); ++i) {
-        const double u = x.estimators[e].tof_s[i], v = y.estimators[e].tof_s[i];
-        REQUIRE(std::isnan(u) == std::isnan(v));
-        if (!std::isnan(u)) {
-          worst_tof = std::max(worst_tof, std::abs(u - v));
-          ++compared;
+      const auto compare = [](const std::vector<double>& u, const std::vector<double>& v, double* worst, int* n) {
+        REQUIRE(u.size() == v.size());
+        for (size_t i = 0; i < u.size(); ++i) {
+          REQUIRE(std::isnan(u[i]) == std::isnan(v[i]));
+          if (std::isnan(u[i])) continue;
+          *worst = std::max(*worst, std::abs(u[i] - v[i]));
+          if (n) ++*n;
         }
-      }
-      for (size_t i = 0; i < x.estimators[e].position_m.size(); ++i) {
-        const double u = x.estimators[e].position_m[i], v = y.estimators[e].position_m[i];
-        REQUIRE(std::isnan(u) == std::isnan(v));
-        if (!std::isnan(u)) worst_position = std::max(worst_position, std::abs(u - v));
-      }
+      };
+      compare(x.estimators[e].tof_s, y.estimators[e].tof_s, &c.worst_tof_s, &c.compared);
+      compare(x.estimators[e].position_m, y.estimators[e].position_m, &c.worst_position_m, nullptr);
+      compare(x.estimators[e].distance_m, y.estimators[e].distance_m, &c.worst_position_m, nullptr);
     }
   }
-  std::printf("band vs time domain: %d TOFs, largest difference %.3g s; positions %.3g m\n", compared, worst_tof,
-              worst_position);
-  CHECK(compared > 400);
-  CHECK(worst_tof < 1e-10);       // 0.1 ns, against a CRLB of about 40 ns
-  CHECK(worst_position < 1e-7);   // 0.1 um
+  std::printf("%s: band vs time domain: %d TOFs, largest difference %.3g s; positions/distances %.3g m; records "
+              "%lld band + %lld time\n",
+              name.c_str(), c.compared, c.worst_tof_s, c.worst_position_m, static_cast<long long>(c.band.band_domain),
+              static_cast<long long>(c.band.time_domain));
+  CHECK(c.time.band_domain == 0);
+  CHECK(c.time.time_domain == c.band.band_domain + c.band.time_domain);
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("Band-domain records give the estimates of time-domain records", "[experiment]") {
+  // Both domains draw the same noise bins (engine/channel.h) and the same echo delays; they differ
+  // only by the rendering kernel's error on the echoes (< 1e-5 of an echo) and rounding.
+  SECTION("Khyam's trial; at the second point some echoes overrun the record") {
+    const DomainComparison c = CompareDomains("khyam_domains", kKhyamScene);
+    CHECK(c.band.band_domain > 45);  // point 0: all 40; point 1: the records whose echoes fit
+    CHECK(c.band.time_domain > 10);
+    CHECK(c.band.band_domain + c.band.time_domain == 80);
+    CHECK(c.compared > 400);
+    CHECK(c.worst_tof_s < 1e-11);       // 0.01 ns, against a CRLB of about 40 ns
+    CHECK(c.worst_position_m < 1e-8);   // 0.01 um
+  }
+  SECTION("two receivers (one resonant), image-source room, TDM slots, odd record length, noise std") {
+    // A tapered chirp: an untapered 4 ms one leaks 1e-3 of its energy up to 98 kHz, above the
+    // 62.5 kHz rendering passband, and would be made in the time domain.
+    const char* text = R"(upsim: 1
+name: domains_room
+sample_rate_hz: 500000
+duration_s: 0.040001
+room: {size_m: [3, 3, 2.5], reflection: 0.3}
+propagation: {model: image_source, max_order: 1}
+transmitters:
+  - {id: T1, position_m: [0.5, 0.5, 2.4], transducer: ideal}
+  - {id: T2, position_m: [2.5, 0.5, 2.4], transducer: ideal}
+  - {id: T3, position_m: [1.5, 2.5, 2.4], transducer: ideal}
+receivers:
+  - {id: R1, position_m: [1.2, 1.4, 1.0], transducer: ideal}
+  - {id: R2, position_m: [2.0, 2.0, 0.5], transducer: ma40s4s}
+waveforms:
+  base: {type: chirp, f_start_hz: 38000, f_stop_hz: 42000, duration_s: 0.004, taper: tukey, taper_ratio: 0.2}
+access: {scheme: tdm, waveform: base, slot_s: 0.012}
+noise: {std: 0.002}
+multipath: {model: random_echoes, count: 2, reflection: 0.5, min_separation_s: 0.0003, max_excess_delay_s: 0.003}
+estimators:
+  - {name: cc, type: xcorr, refine: parabolic, earliest_peak: 0.8}
+positioning: {architecture: passive}
+trials: 20
+seed: 11
+)";
+    const DomainComparison c = CompareDomains("domains_room", text);
+    // R1's records are all band-domain; R2's resonant ring runs to the record's end, so its echoes
+    // overrun it and its records are made in the time domain.
+    CHECK(c.band.band_domain >= 20);
+    CHECK(c.compared == 120);
+    CHECK(c.worst_tof_s < 1e-11);
+    CHECK(c.worst_position_m < 1e-8);
+  }
+  SECTION("pulse-echo: a reflector, a feedthrough pulse, no noise") {
+    const char* text = R"(upsim: 1
+name: domains_pulse_echo
+sample_rate_hz: 500000
+duration_s: 0.01
+room: {size_m: [3, 3, 3], reflection: 0}
+propagation: {model: direct}
+transmitters:
+  - {id: T1, position_m: [1, 1.49, 1.5], transducer: ideal, waveform: b}
+receivers:
+  - {id: R1, position_m: [1, 1.51, 1.5], transducer: ideal, feedthrough: {gain: 0.01, delay_s: 0.0001}}
+reflectors:
+  - {id: wall, type: plane, position_m: [1.3, 1.5, 1.5], normal: [1, 0, 0], reflection: 0.9}
+waveforms:
+  b: {type: tone_burst, frequency_hz: 40000, n_cycles: 10, taper: hann}
+multipath: {model: random_echoes, count: 1, reflection: 0.3, min_separation_s: 0.0004, max_excess_delay_s: 0.001}
+estimators:
+  - {name: blanked, type: xcorr, refine: parabolic, blanking_s: 0.0015}
+positioning: {architecture: range_only}
+trials: 10
+)";
+    const DomainComparison c = CompareDomains("domains_pulse_echo", text);
+    CHECK(c.band.band_domain == 10);
+    CHECK(c.compared == 10);
+    CHECK(c.worst_tof_s < 1e-11);
+  }
+  SECTION("band_loss 0 reaches above the rendering passband: every record in the time domain") {
+    std::string text = kKhyamScene;
+    text.replace(text.find("earliest_peak: 0.8}"), 19, "earliest_peak: 0.8, band_loss: 0}");
+    text.replace(text.find("trials: 40"), 10, "trials: 4");
+    const DomainComparison c = CompareDomains("khyam_every_bin", text);
+    CHECK(c.band.band_domain == 0);
+    CHECK(c.worst_tof_s == 0.0);
+  }
+}
+
+TEST_CASE("A resume does not mix band-domain and time-domain records", "[experiment]") {
+  const std::string scene = WriteScene("khyam_resume_domains.yaml", kKhyamScene);
+  RunOptions o = Options(scene, TempPath("resume_domains.h5"));
+  o.stop_after_points = 1;
+  REQUIRE(Run(o) == 0);
+  RunOptions r = o;
+  r.stop_after_points = -1;
+  r.force = false;
+  r.resume = true;
+  r.band_domain_records = false;
+  std::ostringstream out, err;
+  CHECK(RunExperiment(r, out, err) == 2);
+  CHECK(err.str().find("overrides") != std::string::npos);
+  r.band_domain_records = true;
+  CHECK(Run(r) == 0);
+  CHECK(RecordReader::Open(r.output_path).CompletedPoints() == std::vector<int>{0, 1});
 }
 
 TEST_CASE("The band-limited correlator changes Khyam's errors by under a few per cent", "[experiment]") {
@@ -502,6 +607,11 @@ TEST_CASE("The band-limited correlator changes Khyam's errors by under a few per
     return r;
   };
   const Errors band = errors(o1.output_path), every = errors(o0.output_path);
+  // The key reaches the estimator: the two runs are not the same run.
+  const PointResult p1 = RecordReader::Open(o1.output_path).ReadPoint(0), p0 = RecordReader::Open(o0.output_path).ReadPoint(0);
+  int differ = 0;
+  for (size_t i = 0; i < p1.estimators[0].tof_s.size(); ++i) differ += p1.estimators[0].tof_s[i] != p0.estimators[0].tof_s[i];
+  CHECK(differ > 100);
   std::printf("Khyam, band_loss 1e-3 vs 0: TOF RMSE (|error| < 2 us) %.1f vs %.1f ns, outliers %d vs %d, median "
               "position error %.4f vs %.4f mm\n",
               band.tof_rmse_inliers * 1e9, every.tof_rmse_inliers * 1e9, band.outliers, every.outliers,

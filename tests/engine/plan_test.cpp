@@ -13,6 +13,7 @@
 #include "engine/commands.h"
 #include "engine/hdf5.h"
 #include "engine/prepare.h"
+#include "positioning/tof_xcorr.h"
 #include "acoustics/transducer.h"
 #include <cmath>
 
@@ -227,4 +228,45 @@ TEST_CASE("The rendering passband holds the signals, also at a low sample rate",
   const PointPlan tight = plan_of(
       "tight_rate.yaml", "  w: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}\n", 100000);
   CHECK(tight.propagation.passband_hz == Approx(40000));
+}
+
+TEST_CASE("xcorr's band on Khyam's orthogonal member: what tof_xcorr.h and the README state", "[plan]") {
+  // 15 ms member of a 35-45 kHz / 5 ms chirp (untapered), 1 MHz, 25 ms record, band_loss 1e-3:
+  // 590 of 12 500 bins (30.8-54.4 kHz), 1e-3 of the energy and 0.64 % of the carrier energy out.
+  const std::string text =
+      "upsim: 1\nname: khyam_band\nsample_rate_hz: 1000000\nduration_s: 0.025\nroom: {size_m: [6, 3, 3]}\n"
+      "propagation: {model: direct}\ntransmitters:\n"
+      "  - {id: T1, position_m: [0.5, 1.0, 0.05], transducer: ideal}\n"
+      "  - {id: T2, position_m: [3.5, 1.0, 0.05], transducer: ideal}\n"
+      "  - {id: T3, position_m: [2.0, 2.5, 0.05], transducer: ideal}\n"
+      "receivers:\n  - {id: R1, position_m: [2.0, 1.5, 1.0], transducer: ideal}\n"
+      "waveforms:\n  base: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}\n"
+      "access: {scheme: orthogonal_chirp, waveform: base}\n"
+      "estimators:\n  - {name: cc, type: xcorr}\n  - {name: every, type: xcorr, band_loss: 0}\ntrials: 2\n";
+  Diagnostics diags;
+  PreparedScene prepared;
+  REQUIRE(PrepareScene(Write("khyam_band.yaml", text), std::string(UPSIM_SOURCE_DIR) + "/data", &prepared, &diags));
+  const PointPlan& plan = prepared.points[0].plan;
+  REQUIRE(plan.record_samples == 25000);
+  for (int tx = 0; tx < 3; ++tx) {
+    positioning::XcorrOptions o = plan.estimators[0].specs[tx].xcorr;
+    REQUIRE(o.band_loss == 1e-3);
+    o.fft_size = plan.record_samples;
+    const positioning::XcorrTofEstimator est(plan.estimators[0].references[tx], o, 25000, 1e6);
+    const auto& f = est.filter();
+    INFO("tx " << tx << ": bins " << f.band_lo() << ".." << f.band_hi());
+    CHECK(f.band_bins() >= 580);
+    CHECK(f.band_bins() <= 600);
+    CHECK(f.band_lo() * 40.0 == Approx(30800).margin(200));   // 40 Hz per bin
+    CHECK(f.band_hi() * 40.0 == Approx(54400).margin(200));
+    CHECK(f.dropped_energy_share() <= 1e-3);
+    CHECK(f.dropped_energy_share() > 0.9e-3);
+    CHECK(f.dropped_carrier_share() == Approx(0.0064).margin(0.0005));
+    positioning::XcorrOptions every = plan.estimators[1].specs[tx].xcorr;
+    REQUIRE(every.band_loss == 0.0);
+    every.fft_size = plan.record_samples;
+    const positioning::XcorrTofEstimator full(plan.estimators[1].references[tx], every, 25000, 1e6);
+    CHECK(full.filter().band_bins() > 11000);  // every bin but exactly zero ones
+    CHECK(full.filter().dropped_energy_share() < 1e-12);
+  }
 }

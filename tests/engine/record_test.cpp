@@ -377,6 +377,14 @@ TEST_CASE("Resume refuses a record of another scene, seed or plan", "[record]") 
   other = header;
   other.total_points = 4;
   CHECK_THROWS_WITH(RecordWriter::OpenForResume(path, other, FastOptions()), Catch::Contains("total_points"));
+  // Another build (its noise or estimators may differ): refused, naming both builds.
+  other = header;
+  other.git_commit = "0123abc";
+  CHECK_THROWS_WITH(RecordWriter::OpenForResume(path, other, FastOptions()), Catch::Contains("two builds"));
+  other = header;
+  other.upsim_version = "0.0.1";
+  CHECK_THROWS_WITH(RecordWriter::OpenForResume(path, other, FastOptions()), Catch::Contains("upsim 0.0.1"));
+  CHECK_NOTHROW(RecordWriter::OpenForResume(path, header, FastOptions()));
   CHECK_THROWS_AS(RecordWriter::OpenForResume(TestPath("absent.h5"), header, FastOptions()),
                   upsim::UpsimError);
 }

@@ -541,7 +541,7 @@ TEST_CASE("noise, multipath and estimator options are checked against the scene"
   const Result bl = Parse(Replace(24, "  - {name: cc, type: xcorr, band_loss: 0.2}"), "band_loss_range");
   CHECK(bl.Has(24, "estimators[0].band_loss = 0.2: must be in [0, 0.1]"));
   const Result bl_type = Parse(Replace(24, "  - {name: t, type: threshold, band_loss: 0.01}"), "band_loss_type");
-  CHECK(bl_type.Has(24, "estimators[0].band_loss = 0.01: applies to type xcorr only, not threshold"));
+  CHECK(bl_type.Has(24, "estimators[0].band_loss = 0.01: applies to type xcorr, phase_mvs only, not threshold"));
   // phase_mvs refines by hop phases; a refine key on it would be silently ignored, so it is refused.
   const Result pm_refine = Parse(Replace(24, "  - {name: pm, type: phase_mvs, refine: parabolic}", Replace(21, fhss)),
                                  "phase_mvs_refine");

@@ -249,6 +249,11 @@ TEST_CASE("xcorr from the record's spectrum gives what it gives from the samples
     CHECK(a.envelope_tof_s == b.envelope_tof_s);
     CHECK(std::isnan(b.estimate.quality));
   }
+  // Bad spectra are bad input, as bad records are.
+  std::vector<Complex> bad(kRecord / 2 + 1, Complex(0, 0));
+  CHECK(est.EstimateFromSpectrum(bad.data(), rs).estimate.status == TofStatus::kInvalidInput);  // all zero
+  bad[est.filter().band_lo() + 3] = Complex(1.0, NAN);
+  CHECK(est.EstimateFromSpectrum(bad.data(), rs).estimate.status == TofStatus::kInvalidInput);  // NaN
   // min_quality needs the samples: the spectrum entry refuses it.
   XcorrOptions q = o;
   q.min_quality = 0.5;
