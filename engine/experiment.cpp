@@ -145,6 +145,20 @@ class PointRunner {
 
   // Band-domain records are allowed unless the caller asks for time-domain ones (call before Setup).
   void set_band_domain_allowed(bool allowed) { band_domain_allowed_ = allowed; }
+  // Per estimator (scene order): the largest share of its reference's carrier (f^2-weighted)
+  // energy that an xcorr correlator leaves out of its band over the transmitters (0 for other
+  // types). The links' crlb_carrier_s is the full band's bound; this correlator's is
+  // 1 / sqrt(1 - share) times higher.
+  std::vector<double> DroppedCarrierShares() const {
+    std::vector<double> shares(estimators_.size(), 0.0);
+    for (size_t e = 0; e < estimators_.size(); ++e)
+      for (const auto& row : estimators_[e])
+        for (const auto& est : row)
+          if (const auto* x = dynamic_cast<const positioning::XcorrTofEstimator*>(est.get()))
+            shares[e] = std::max(shares[e], x->filter().dropped_carrier_share());
+    return shares;
+  }
+
   // Records of the last Run() made in the band domain and in the time domain.
   std::int64_t band_domain_records() const { return band_records_; }
   std::int64_t time_domain_records() const { return time_records_; }
@@ -787,18 +801,38 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
     // Every estimator of every point is built once before any work, so that a set-up an estimator
     // refuses (e.g. a template window outside its record) is a refusal (exit 2), not a failure
     // half-way through the run.
+    std::map<std::string, double> carrier_share;  // per estimator name, the largest over points
     for (size_t k = 0; k < points.size(); ++k) {
       try {
         const std::int64_t trials = options.trials ? *options.trials : points[k].scene.trials;
         PointRunner check(points[k], static_cast<int>(k), options.seed.value_or(points[0].scene.seed), trials, 1);
         check.set_band_domain_allowed(options.band_domain_records);
         check.Setup();
+        const std::vector<double> shares = check.DroppedCarrierShares();
+        for (size_t e = 0; e < shares.size(); ++e) {
+          double& s = carrier_share[points[k].plan.estimators[e].name];
+          s = std::max(s, shares[e]);
+        }
       } catch (const UpsimError& e) {
         err << options.scene_path << ": sweep point " << k << (points[k].sweep.overrides.empty() ? "" : " (" + points[k].sweep.Label() + ")")
             << ": " << e.what() << "\n";
         return 2;
       }
     }
+
+    // A correlator that leaves much of the timing information out of its band cannot reach the
+    // links' carrier CRLB (the full band's): say so before the run, with the way out.
+    if (!options.quiet)
+      for (const auto& [name, share] : carrier_share)
+        if (share > 0.01) {
+          char line[320];
+          std::snprintf(line, sizeof line,
+                        "note: estimator %s correlates on a band that leaves out %.1f %% of its reference's carrier "
+                        "(timing) information: its CRLB is %.1f %% above links/crlb_carrier_s (a smaller "
+                        "estimators[].band_loss, or 0 for every bin, keeps more)\n",
+                        name.c_str(), 100 * share, 100 * (1 / std::sqrt(1 - std::min(share, 0.999)) - 1));
+          err << line;
+        }
 
     // 2. The record.
     RecordHeader header;

@@ -37,6 +37,10 @@
 // record length with large prime factors FFTW is a few times slower than at NextFastFftSize. Time-domain records are
 // transformed once, and every xcorr estimator reads that one spectrum.
 //
+// Before any work `upsim run` notes (stderr, unless quiet) every xcorr estimator whose band leaves
+// out more than 1 % of its reference's carrier (f^2-weighted) energy: the links' crlb_carrier_s is
+// the full band's bound, and such a correlator's is 1 / sqrt(1 - share) times higher.
+//
 // Reproducibility: every random draw comes from an RngStream keyed by (seed, point, target,
 // trial, purpose, sub), trials write only their own slots of preallocated arrays, and FFT plans
 // are deterministic (FFTW_ESTIMATE), so the file's datasets are bit-identical for any thread
