@@ -620,3 +620,23 @@ TEST_CASE("The band-limited correlator changes Khyam's errors by under a few per
   CHECK(band.position_median == Approx(every.position_median).epsilon(0.03));
   CHECK(std::abs(band.outliers - every.outliers) <= 3 + every.outliers / 20);
 }
+
+TEST_CASE("upsim run notes a correlator band that leaves out much of the timing information", "[experiment]") {
+  auto run_err = [](const std::string& name, const std::string& text) {
+    RunOptions o = Options(WriteScene(name + ".yaml", text), TempPath(name + ".h5"));
+    o.quiet = false;
+    o.trials = 2;
+    std::ostringstream out, err;
+    REQUIRE(RunExperiment(o, out, err) == 0);
+    return err.str();
+  };
+  // Default band_loss on Khyam's trial: 0.64 % of the carrier information left out, no note.
+  const std::string quiet = run_err("khyam_note_default", kKhyamScene);
+  CHECK(quiet.find("note:") == std::string::npos);
+  std::string loose = kKhyamScene;
+  loose.replace(loose.find("earliest_peak: 0.8}"), 19, "earliest_peak: 0.8, band_loss: 0.02}");
+  const std::string noted = run_err("khyam_note_loose", loose);
+  INFO(noted);
+  CHECK(noted.find("note: estimator cc_ep correlates on a band that leaves out") != std::string::npos);
+  CHECK(noted.find("note: estimator cc_env") == std::string::npos);
+}
