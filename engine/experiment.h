@@ -8,11 +8,12 @@
 //      V the longest list; a shorter list is reused cyclically, visit v at its place v mod length);
 //      random uniform in a box, drawn per trial; or a trajectory (trial n at place n mod length);
 //   3. noise-free records are rendered once per distinct geometry (acoustics::Propagator) and
-//      reused by every trial of that geometry; a receiver's record is the sum of its links; the
+//      reused by every trial of that geometry; a receiver's record is the sum of its links (and of
+//      its feedthrough pulse and reflector echoes); the
 //      per-link 2E/N0 and CRLB are those of the noise-free link as rendered (room images
 //      included, so with reflective walls the bound is optimistic for the direct path);
-//   4. per trial: random echoes (engine/channel.h), the receivers' feedthrough pulse, the
-//      acquisition jitter and white noise are added to a copy; every estimator runs on every
+//   4. per trial: random echoes (engine/channel.h), the acquisition jitter and white noise are
+//      added to a copy (of samples, or of the band: see below); every estimator runs on every
 //      (receiver, transmitter) link; positions are solved per the architecture:
 //        passive     each receiver locates itself from the transmitters (anchors),
 //        active      each transmitter is located by the receivers (anchors),
@@ -34,8 +35,9 @@
 // and every record of a point is when the band reaches above the rendering passband (there the
 // time-domain copies roll off and the phasors do not) or with jitter. The band domain needs the
 // correlators on the record's own L-point grid (xcorr's fft_size = L, set by the engine): for a
-// record length with large prime factors FFTW is a few times slower than at NextFastFftSize. Time-domain records are
-// transformed once, and every xcorr estimator reads that one spectrum.
+// record length with large prime factors FFTW is a few times slower than at NextFastFftSize.
+// Time-domain records are transformed once, and every xcorr estimator reads that one spectrum.
+// Either way the noise is WhiteNoise's (white, Gaussian, sigma as in engine/channel.h).
 //
 // Before any work `upsim run` notes (stderr, unless quiet) every xcorr estimator whose band leaves
 // out more than 1 % of its reference's carrier (f^2-weighted) energy: the links' crlb_carrier_s is
