@@ -245,7 +245,7 @@ TEST_CASE("Saad 2011: earliest peak and PM > CC-INT > CC hold with the transmitt
     const double cc = Median(Abs(RangeErrors(off, "cc_ep")));
     INFO("median |error| at 10 dB, 0.5 m: pm " << pm * 1e3 << " mm, cc_ep_int " << cc_int * 1e3 << " mm, cc_ep "
                                                << cc * 1e3 << " mm");
-    CHECK(pm < 0.7 * cc_int);  // full run (400 trials): medians 0.05, 0.13, 0.70 mm
+    CHECK(pm < 0.7 * cc_int);  // full run (400 trials): medians 0.06, 0.12, 0.70 mm
     CHECK(cc_int < 0.6 * cc);
     CHECK(cc < 1.5e-3);  // about a quarter of the 2.9 mm sample step: no cycle slips
   }
@@ -293,10 +293,10 @@ TEST_CASE("Khyam 2017: FDM is worse than TDM and orthogonal chirps; orthogonal m
                                        << " mm, fdm " << median["fdm"] * 1e3 << " mm; share > 0.1 m or failed: "
                                        << "orthogonal " << 100 * outliers["orthogonal_chirp"] << " %, tdm "
                                        << 100 * outliers["tdm"] << " %, fdm " << 100 * outliers["fdm"] << " %");
-  // Full run (1000 trials): medians 0.36, 0.31, 25.6 mm. FDM's 3.3 kHz sub-bands slip carrier cycles.
+  // Full run (1000 trials): medians 0.49, 0.31, 25.9 mm. FDM's 3.3 kHz sub-bands slip carrier cycles.
   CHECK(median["fdm"] > 10 * median["tdm"]);
   CHECK(median["fdm"] > 10 * median["orthogonal_chirp"]);
-  // Full run: 28 % (orthogonal: echoes' -T_c side peaks caught by the earliest-peak rule) vs 0.8 % (TDM).
+  // Full run: 28 % (orthogonal: echoes' -T_c side peaks caught by the earliest-peak rule) vs 0 % (TDM).
   CHECK(outliers["orthogonal_chirp"] >= 0.1);
   CHECK(outliers["tdm"] <= 0.05);
 }
