@@ -205,7 +205,7 @@ TEST_CASE("Pullano 2020: template correlation has the lowest standard error", "[
   const double se_threshold = se("threshold"), se_xcorr = se("xcorr"), se_template = se("template");
   INFO("SE threshold " << se_threshold * 1e6 << " um, xcorr " << se_xcorr * 1e6 << " um, template "
                        << se_template * 1e6 << " um");
-  // Full run: SE ~ 500 um (threshold), ~ 230 um (xcorr: the 1 us jitter, 0.34 mm, and noise),
+  // Full run: SE 318-439 um (threshold), 206-220 um (xcorr: the 1 us jitter, 0.34 mm, and noise),
   // ~ 1.5 um (template: jitter cancelled by the pulse-pulse lag).
   CHECK(se_template < 0.2 * se_xcorr);
   CHECK(se_template < 0.2 * se_threshold);
@@ -234,7 +234,7 @@ TEST_CASE("Saad 2011: earliest peak and PM > CC-INT > CC hold with the transmitt
     const double cc = ShareBeyond(RangeErrors(off, "cc"), half_lambda);
     const double cc_ep = ShareBeyond(RangeErrors(off, "cc_ep"), half_lambda);
     INFO("beyond lambda/2 at 0.5 m: cc " << 100 * cc << " %, cc_ep " << 100 * cc_ep << " %");
-    CHECK(cc >= 0.04);  // full run: the highest peak is a reflection for 13 % of the positions
+    CHECK(cc >= 0.04);  // full run: the highest peak is a reflection for 13.5 % of the positions
     CHECK(cc_ep <= 0.25 * cc);
   }
   SECTION("PM beats CC-INT beats CC (median |error|)") {
