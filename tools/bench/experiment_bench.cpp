@@ -71,19 +71,15 @@ double RunSeconds(const std::string& scene, int trials, int threads, bool band_d
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Median of three runs' per-trial times (the shared machine's speed drifts between runs).
-double PerTrial(const std::string& scene, int threads, bool band_domain) {
-  RunSeconds(scene, 20, threads, band_domain);  // warm-up
-  const int small = 100, large = band_domain ? 1100 : 400;
-  double t[3];
-  for (double& v : t) {
-    const double a = RunSeconds(scene, small, threads, band_domain);
-    const double b = RunSeconds(scene, large, threads, band_domain);
-    v = (b - a) / (large - small);
-  }
-  std::sort(t, t + 3);
-  return t[1];
+// Per-trial time of one measurement: the difference of two runs of different lengths.
+double PerTrialOnce(const std::string& scene, int threads, bool band_domain) {
+  const int small = 200, large = band_domain ? 5200 : 700;
+  const double a = RunSeconds(scene, small, threads, band_domain);
+  const double b = RunSeconds(scene, large, threads, band_domain);
+  return (b - a) / (large - small);
 }
+
+double Median3(double a, double b, double c) { return std::max(std::min(a, b), std::min(std::max(a, b), c)); }
 
 double SecondsPerCall(const std::function<void()>& f, int reps) {
   f();
@@ -98,17 +94,30 @@ int main() {
   const std::string scene = (std::filesystem::temp_directory_path() / "upsim_bench_khyam.yaml").string();
   std::ofstream(scene) << kScene;
 
-  const double band1 = PerTrial(scene, 1, true);
+  // One and two threads measured in turn, three times (the shared machine's speed drifts: each
+  // speed-up is taken within one pair, and the medians are reported).
+  RunSeconds(scene, 20, 1, true);  // warm-up
+  RunSeconds(scene, 20, 2, true);
+  double one[3], two[3], ratio[3];
+  for (int r = 0; r < 3; ++r) {
+    one[r] = PerTrialOnce(scene, 1, true);
+    two[r] = PerTrialOnce(scene, 2, true);
+    ratio[r] = one[r] / two[r];
+  }
   const upsim::engine::RunOptions::RecordCounts band_counts = counts;
-  const double band2 = PerTrial(scene, 2, true);
-  const double time1 = PerTrial(scene, 1, false);
+  const double band1 = Median3(one[0], one[1], one[2]), band2 = Median3(two[0], two[1], two[2]);
+  const double speedup = Median3(ratio[0], ratio[1], ratio[2]);
+  RunSeconds(scene, 20, 1, false);
+  const double time1 = Median3(PerTrialOnce(scene, 1, false), PerTrialOnce(scene, 1, false),
+                               PerTrialOnce(scene, 1, false));
   const upsim::engine::RunOptions::RecordCounts time_counts = counts;
   std::printf("Khyam's trial (3 x 15 ms orthogonal chirps at 1 MHz, 6 echoes per link, xcorr + earliest peak,\n"
-              "trilateration); per-trial time = difference of two runs, median of three:\n");
+              "trilateration); per-trial time = difference of two runs, medians of three:\n");
   std::printf("  band-domain records, 1 thread : %.3f ms per trial, %6.0f trials/s (target <= 0.4 ms, >= 2500/s)\n",
               band1 * 1e3, 1 / band1);
-  std::printf("  band-domain records, 2 threads: %.3f ms per trial, %6.0f trials/s; speed-up %.2f (target >= 1.8)\n",
-              band2 * 1e3, 1 / band2, band1 / band2);
+  std::printf("  band-domain records, 2 threads: %.3f ms per trial, %6.0f trials/s; speed-up %.2f (target >= 1.8;\n"
+              "    the three pairs: %.2f %.2f %.2f)\n",
+              band2 * 1e3, 1 / band2, speedup, ratio[0], ratio[1], ratio[2]);
   std::printf("  time-domain records, 1 thread : %.3f ms per trial, %6.0f trials/s (--time-domain; %.1f x slower)\n",
               time1 * 1e3, 1 / time1, time1 / band1);
   std::printf("  records made in the band / time domain: %lld / %lld (band runs), %lld / %lld (time runs)\n",
