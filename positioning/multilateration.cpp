@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "engine/core/errors.h"
+#include "positioning/svd_internal.h"
 #include "positioning/trilateration_internal.h"
 
 namespace upsim::positioning {
@@ -91,12 +92,11 @@ TdoaStart ClosedFormTdoa(const std::vector<Vec3>& local_all, const std::vector<d
     a(i, m - 1) = 2.0 * (rho[i] - mean_rho);
     g[i] = (rho[i] * rho[i] - mean_rho2) - (local[i].squaredNorm() - mean_a2);
   }
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeFullV);
-  const Eigen::VectorXd sv = svd.singularValues();
+  const internal::SvdResult svd = internal::Svd(a, /*thin_u=*/true, /*full_v=*/true);
+  const Eigen::VectorXd& sv = svd.singular_values;
   int rank = 0;
-  for (int k = 0; k < m; ++k) rank += sv[k] > 1e-9 * sv[0] ? 1 : 0;
-  svd.setThreshold(1e-9);
-  const Eigen::VectorXd y0 = svd.solve(g);  // minimum-norm least squares
+  for (int k = 0; k < sv.size(); ++k) rank += sv[k] > 1e-9 * sv[0] ? 1 : 0;
+  const Eigen::VectorXd y0 = internal::SvdSolve(svd, g, 1e-9);  // minimum-norm least squares
   std::vector<Candidate> candidates;
   if (coplanar) {
     // (q, b) from the linear system, the height from the mean equation: two mirror roots +-h.
@@ -127,7 +127,7 @@ TdoaStart ClosedFormTdoa(const std::vector<Vec3>& local_all, const std::vector<d
   }
   out.singular = rank < 3;
   // One-parameter family y0 + s v; the mean equation is quadratic in s.
-  const Eigen::Vector4d v = svd.matrixV().col(3);
+  const Eigen::Vector4d v = svd.v.col(3);
   const Vec3 x0 = y0.head<3>(), vx = v.head<3>();
   const double b0 = y0[3], vb = v[3];
   const double qa = vx.squaredNorm() - vb * vb;
@@ -353,8 +353,9 @@ MultilaterationSummary Multilaterate(const std::vector<Vec3>& anchors_m,
     w_eff[i] = robust ? losses[i].Derivative(e * e) : 1.0;
     weighted_sq += w_eff[i] * e * e;
   }
-  Eigen::JacobiSVD<Eigen::MatrixX4d> jsvd(jac);
-  const Eigen::Vector4d js = jsvd.singularValues();
+  const Eigen::VectorXd jsv = internal::Svd(jac, false, false).singular_values;
+  Eigen::Vector4d js = Eigen::Vector4d::Zero();  // fewer than 4 rows: the missing ones are 0
+  js.head(std::min<Eigen::Index>(4, jsv.size())) = jsv.head(std::min<Eigen::Index>(4, jsv.size()));
   out.rcond = js[0] > 0 ? js[3] / js[0] : 0.0;
   if (singular_start || !(out.rcond >= options.singular_rcond)) {
     {  // the cause of a failure to converge too: report it first

@@ -1,6 +1,7 @@
 #include "positioning/trilateration_internal.h"
 
-#include <Eigen/SVD>
+#include "positioning/svd_internal.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -15,9 +16,9 @@ AnchorGeometry AnalyzeAnchors(const std::vector<Vec3>& anchors_m, double toleran
   Eigen::Matrix<double, Eigen::Dynamic, 3> m(n, 3);
   for (int i = 0; i < n; ++i) m.row(i) = (anchors_m[i] - g.centroid).transpose();
   // The 3 x 3 scatter matrix has the same right singular vectors; its eigenvalues are s^2.
-  Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 3>> svd(m, Eigen::ComputeFullV);
-  g.singular_values = svd.singularValues();
-  g.basis = svd.matrixV();
+  const SvdResult svd = Svd(m, /*thin_u=*/false, /*full_v=*/true);
+  g.singular_values = svd.singular_values.head<3>();
+  g.basis = svd.v;
   const Vec3& s = g.singular_values;
   if (!(s[0] > 0)) {
     g.layout = AnchorLayout::kPoint;
