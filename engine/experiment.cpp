@@ -580,6 +580,57 @@ class PointRunner {
     return true;
   }
 
+  // Receiver rx's record of one trial on the band [band_lo_, band_hi_] (b[k - band_lo_]): the
+  // noise-free record, each echo as its source's band times a delay phasor (exact on the band; the
+  // time-domain copy is exact to the rendering kernel's accuracy, acoustics/render.h), and the
+  // noise bins of the stream.
+  void BuildBandRecord(const CleanData& c, int rx, const std::vector<std::vector<double>>& delays,
+                       const RngStream& noise, Complex* b) const {
+    const int L = plan_.record_samples, K = band_hi_ - band_lo_ + 1;
+    const double fs = plan_.sample_rate_hz, reflection = scene_.multipath.reflection;
+    std::copy(c.record_band[rx].begin(), c.record_band[rx].end(), b);
+    for (int tx = 0; tx < n_tx_; ++tx) {
+      const Complex* src = delays[tx].empty() ? nullptr : c.echo_band[rx][tx].data();
+      for (double d : delays[tx]) {
+        // reflection x exp(-2 pi i k D / L), D the shift in samples, by recurrence from k = band_lo
+        // (re-seeded every 256 bins against rounding drift, as BandMatchedFilter::Analytic).
+        const double shift = d * fs + c.echo_residual[rx][tx];
+        const double w = -2.0 * kPi * shift / L;
+        const Complex step = std::polar(1.0, w);
+        for (int k0 = 0; k0 < K; k0 += 256) {
+          Complex p = std::polar(reflection, std::fmod(w * (band_lo_ + k0), 2.0 * kPi));
+          const int k1 = std::min(K, k0 + 256);
+          for (int k = k0; k < k1; ++k) {
+            b[k] += positioning::Mul(src[k], p);
+            p = positioning::Mul(p, step);
+          }
+        }
+      }
+    }
+    noise_->AddBins(c.sigma[rx], noise, band_lo_, band_hi_, b);
+  }
+
+  // Receiver rx's record of trial un as samples: echoes, jitter, noise.
+  Signal BuildTimeRecord(const CleanData& c, int rx, const std::vector<std::vector<double>>& delays,
+                         const RngStream& noise, std::uint64_t un) const {
+    Signal rec = c.records[rx];
+    for (int tx = 0; tx < n_tx_; ++tx)
+      for (double d : delays[tx])
+        acoustics::AddDelayedCopy(kernel_, c.echo_sources[rx][tx], d, scene_.multipath.reflection, &rec);
+    if (scene_.noise.jitter_s > 0) {
+      // The acquisition starts j late: every arrival appears j earlier in the record.
+      RngStream rng(RngKey{seed_, static_cast<std::uint64_t>(index_), 0, un, RngPurpose::kJitter,
+                           static_cast<std::uint64_t>(rx)});
+      const double j = rng.Normal(0.0, scene_.noise.jitter_s);
+      Signal shifted = rec;
+      std::fill(shifted.samples.begin(), shifted.samples.end(), 0.0);
+      acoustics::AddDelayedCopy(kernel_, rec, -j, 1.0, &shifted);
+      rec = std::move(shifted);
+    }
+    noise_->AddTo(c.sigma[rx], noise, &rec);
+    return rec;
+  }
+
   void RunTrial(std::int64_t n, PointResult* r, std::vector<char>* in_band) const {
     const CleanData& c = *clean_[geometry_of_trial_[n]];
     const Geometry& g = geometries_[geometry_of_trial_[n]];
@@ -594,7 +645,6 @@ class PointRunner {
       for (int a = 0; a < 3; ++a) r->truth_position_m[(static_cast<std::size_t>(n) * n_targets_ + t) * 3 + a] = p[a];
     }
     const int L = plan_.record_samples;
-    const double fs = plan_.sample_rate_hz;
     for (int rx = 0; rx < n_rx_; ++rx) {
       // Random echo delays of every link of this receiver (the same draws in either domain).
       std::vector<std::vector<double>> delays(n_tx_);
@@ -609,53 +659,16 @@ class PointRunner {
           delays[tx] = DrawEchoDelays(eo, &rng);
         }
       }
-      const double reflection = scene_.multipath.reflection;
       const RngStream noise(RngKey{seed_, pt, 0, un, RngPurpose::kNoise, static_cast<std::uint64_t>(rx)});
       const bool band = band_domain_ && EchoesFit(c, rx, delays);
       (*in_band)[static_cast<std::size_t>(n) * n_rx_ + rx] = band ? 1 : 0;
       positioning::PooledBuffer<Complex> spectrum;  // the record's L-point spectrum (bins 0..L/2)
-      Signal rec;
+      Signal rec;                                   // its samples (time domain only)
       if (band) {
-        // The record built on its band: the noise-free record, each echo as its source's band times
-        // a delay phasor (exact on the band; the time-domain copy is exact to the rendering
-        // kernel's accuracy, acoustics/render.h), and the noise bins of the same stream.
         spectrum.Resize(L / 2 + 1);
-        Complex* b = spectrum.data() + band_lo_;
-        const int K = band_hi_ - band_lo_ + 1;
-        std::copy(c.record_band[rx].begin(), c.record_band[rx].end(), b);
-        for (int tx = 0; tx < n_tx_; ++tx) {
-          const Complex* src = delays[tx].empty() ? nullptr : c.echo_band[rx][tx].data();
-          for (double d : delays[tx]) {
-            // reflection x exp(-2 pi i k D / L), D the shift in samples, by recurrence from k = band_lo
-            // (re-seeded every 256 bins against rounding drift, as BandMatchedFilter::Analytic).
-            const double shift = d * fs + c.echo_residual[rx][tx];
-            const double w = -2.0 * kPi * shift / L;
-            const Complex step = std::polar(1.0, w);
-            for (int k0 = 0; k0 < K; k0 += 256) {
-              Complex p = std::polar(reflection, std::fmod(w * (band_lo_ + k0), 2.0 * kPi));
-              const int k1 = std::min(K, k0 + 256);
-              for (int k = k0; k < k1; ++k) {
-                b[k] += positioning::Mul(src[k], p);
-                p = positioning::Mul(p, step);
-              }
-            }
-          }
-        }
-        noise_->AddBins(c.sigma[rx], noise, band_lo_, band_hi_, b);
+        BuildBandRecord(c, rx, delays, noise, spectrum.data() + band_lo_);
       } else {
-        rec = c.records[rx];
-        for (int tx = 0; tx < n_tx_; ++tx)
-          for (double d : delays[tx]) acoustics::AddDelayedCopy(kernel_, c.echo_sources[rx][tx], d, reflection, &rec);
-        if (scene_.noise.jitter_s > 0) {
-          // The acquisition starts j late: every arrival appears j earlier in the record.
-          RngStream rng(RngKey{seed_, pt, 0, un, RngPurpose::kJitter, static_cast<std::uint64_t>(rx)});
-          const double j = rng.Normal(0.0, scene_.noise.jitter_s);
-          Signal shifted = rec;
-          std::fill(shifted.samples.begin(), shifted.samples.end(), 0.0);
-          acoustics::AddDelayedCopy(kernel_, rec, -j, 1.0, &shifted);
-          rec = std::move(shifted);
-        }
-        noise_->AddTo(c.sigma[rx], noise, &rec);
+        rec = BuildTimeRecord(c, rx, delays, noise, un);
         if (any_spectral_) {
           spectrum.Resize(L / 2 + 1);
           record_fft_->Forward(rec.samples.data(), spectrum.data());
