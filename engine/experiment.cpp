@@ -159,6 +159,14 @@ class PointRunner {
     return shares;
   }
 
+  // Bytes of the point's results in memory (PointResult: truth and every estimator's arrays).
+  double ResultBytes() const {
+    const double links = static_cast<double>(n_rx_) * n_tx_, n_est = static_cast<double>(estimators_.size());
+    const double per_trial = links * (16 + n_est * (12 + (n_targets_ == 0 ? 8 : 0))) +
+                             n_targets_ * (24 + n_est * 28);
+    return per_trial * static_cast<double>(n_trials_);
+  }
+
   // Records of the last Run() made in the band domain and in the time domain.
   std::int64_t band_domain_records() const { return band_records_; }
   std::int64_t time_domain_records() const { return time_records_; }
@@ -815,12 +823,15 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
     // refuses (e.g. a template window outside its record) is a refusal (exit 2), not a failure
     // half-way through the run.
     std::map<std::string, double> carrier_share;  // per estimator name, the largest over points
+    double results_bytes = 0, largest_point_bytes = 0;  // memory of the results (see below)
     for (size_t k = 0; k < points.size(); ++k) {
       try {
         const std::int64_t trials = options.trials ? *options.trials : points[k].scene.trials;
         PointRunner check(points[k], static_cast<int>(k), options.seed.value_or(points[0].scene.seed), trials, 1);
         check.set_band_domain_allowed(options.band_domain_records);
         check.Setup();
+        results_bytes += check.ResultBytes();
+        largest_point_bytes = std::max(largest_point_bytes, check.ResultBytes());
         const std::vector<double> shares = check.DroppedCarrierShares();
         for (size_t e = 0; e < shares.size(); ++e) {
           double& s = carrier_share[points[k].plan.estimators[e].name];
@@ -829,6 +840,24 @@ int RunExperiment(const RunOptions& options, std::ostream& out, std::ostream& er
       } catch (const UpsimError& e) {
         err << options.scene_path << ": sweep point " << k << (points[k].sweep.overrides.empty() ? "" : " (" + points[k].sweep.Label() + ")")
             << ": " << e.what() << "\n";
+        return 2;
+      }
+    }
+
+    // The results live in memory: a point's arrays until it is written, and the record, which every
+    // commit holds twice (engine/record.h). Refused before any work when that exceeds
+    // limits.max_memory_mb (the file's own estimate ignores compression: an upper bound).
+    {
+      const double mb = (largest_point_bytes + 2 * results_bytes) / 1e6;
+      const double limit = first.limits.max_memory_mb;
+      if (mb > limit) {
+        char line[400];
+        std::snprintf(line, sizeof line,
+                      "%s: the results need about %.0f MB in memory (the largest point's arrays, %.0f MB, and "
+                      "the record held twice while it is committed, %.0f MB) > limits.max_memory_mb = %g: "
+                      "raise limits.max_memory_mb, run fewer trials (--trials), or split the sweep\n",
+                      options.scene_path.c_str(), mb, largest_point_bytes / 1e6, 2 * results_bytes / 1e6, limit);
+        err << line;
         return 2;
       }
     }

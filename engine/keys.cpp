@@ -365,7 +365,8 @@ std::vector<KeySpec> BuildTable() {
   add(Row("limits.max_record_samples", KeyType::kInteger).Range(AtLeast(1)).Default("50000000")
           .Meaning("Samples per receiver record (duration_s x sample_rate_hz)."));
   add(Row("limits.max_memory_mb", KeyType::kNumber).Unit("MB").Range(Positive()).Default("2048")
-          .Meaning("Estimated memory of one geometry's images and records (see the rules)."));
+          .Meaning("Estimated memory of one geometry's images and records (see the rules); `upsim run` also "
+                   "refuses a run whose results (the largest point's arrays plus twice the record) exceed it."));
   return t;
 }
 

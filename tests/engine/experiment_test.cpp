@@ -640,3 +640,22 @@ TEST_CASE("upsim run notes a correlator band that leaves out much of the timing 
   CHECK(noted.find("note: estimator cc_ep correlates on a band that leaves out") != std::string::npos);
   CHECK(noted.find("note: estimator cc_env") == std::string::npos);
 }
+
+TEST_CASE("A run whose results would not fit in limits.max_memory_mb is refused before any work", "[experiment]") {
+  // Khyam's trial keeps 3 links x (16 + 2 x 12) + (24 + 2 x 28) = 200 B of results per trial. With
+  // --trials 5000 and 2 points: 1 MB for a point and 2 x 2 MB for the record, 5 MB > 1.5 MB (the
+  // records alone, about 1 MB, fit).
+  std::string text = kKhyamScene;
+  text += "limits: {max_memory_mb: 1.5}\n";
+  RunOptions o = Options(WriteScene("khyam_memory.yaml", text), TempPath("memory.h5"));
+  fs::remove(o.output_path);
+  o.trials = 5000;
+  std::ostringstream out, err;
+  CHECK(RunExperiment(o, out, err) == 2);
+  INFO(err.str());
+  CHECK(err.str().find("the results need about 5 MB") != std::string::npos);
+  CHECK(err.str().find("limits.max_memory_mb = 1.5: raise") != std::string::npos);
+  CHECK_FALSE(fs::exists(o.output_path));
+  o.trials.reset();  // the scene's 40 trials: 48 kB
+  CHECK(Run(o) == 0);
+}
