@@ -3,7 +3,7 @@
 # value of the 3-D location error for the proposed orthogonal chirps, TDM and FDM) and the error CDF
 # of Fig. 4.  tools/reproduce.sh khyam2017 [--trials N]
 # Sweep: access.scheme over orthogonal_chirp, tdm, fdm (one point per column of Table 2). The paper
-# ran 20 000 iterations per technique; the default here is 1000 (a few seconds on 2 cores).
+# ran 20 000 iterations per technique; the default here is 20 000 as well (about 25 s on 2 cores).
 #
 # Geometry (Table 1, cm), moved into the engine's room frame (which spans [0, size_m]): x + 3 m,
 # z + 0.01 m (the paper's reference points lie ON the floor z = 0; the engine refuses positions
@@ -59,7 +59,7 @@ estimators:
   - {name: cc_ep, type: xcorr, refine: none, earliest_peak: 0.7}
   - {name: cc_ep_par, type: xcorr, refine: parabolic, earliest_peak: 0.7}
 positioning: {architecture: passive, method: toa, loss: none, mirror: inside}
-trials: 1000
+trials: 20000
 seed: 2017
 sweep:
   grid:

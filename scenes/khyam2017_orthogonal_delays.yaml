@@ -4,13 +4,13 @@
 # the base chirp three times, so their linear correlation has side peaks of 2/3 at +-T_c (5 ms) and
 # 1/3 at +-2 T_c; echoes later than about T_c can land on them and pull the earliest-peak rule
 # 1.7 m (path) off, while TDM and FDM (one 5 ms chirp) are not exposed that way.
-# Default 200 trials per point (15 points, a few seconds on 2 cores).
+# Default 10 000 trials per point (15 points, about 2 minutes on 2 cores).
 # Khyam, Ge, Li and Pickering 2017, "Orthogonal Chirp-Based Ultrasonic Positioning", Sensors 17, 976
 # (seeds/003_5371ad8d9c35e1c6.txt). Reproduces Sec. 6: Table 2 (simulation row: RMSE and 90 %
 # value of the 3-D location error for the proposed orthogonal chirps, TDM and FDM) and the error CDF
 # of Fig. 4.  tools/reproduce.sh khyam2017 [--trials N]
 # Sweep: access.scheme over orthogonal_chirp, tdm, fdm (one point per column of Table 2). The paper
-# ran 20 000 iterations per technique; the default here is 1000 (a few seconds on 2 cores).
+# ran 20 000 iterations per technique; the default there is 20 000 as well (here: see above).
 #
 # Geometry (Table 1, cm), moved into the engine's room frame (which spans [0, size_m]): x + 3 m,
 # z + 0.01 m (the paper's reference points lie ON the floor z = 0; the engine refuses positions
@@ -66,7 +66,7 @@ estimators:
   - {name: cc_ep, type: xcorr, refine: none, earliest_peak: 0.7}
   - {name: cc_ep_par, type: xcorr, refine: parabolic, earliest_peak: 0.7}
 positioning: {architecture: passive, method: toa, loss: none, mirror: inside}
-trials: 200
+trials: 10000
 seed: 2017
 sweep:
   grid:

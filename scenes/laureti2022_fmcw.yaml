@@ -7,7 +7,7 @@
 #   tools/reproduce.sh laureti2022 [--trials N]
 # Sweep: noise.snr_db over the five SNRs; within each point every receiver place (a delay) is
 # visited `trials` times. The paper used N_trials = 5000 noise patterns per delay; the default
-# here is 20 (200 x 5 x 20 = 20 000 records, about 10 s on 2 cores).
+# here is 200 (200 x 5 x 200 = 200 000 records, about 75 s on 2 cores).
 #
 # Choices where the paper is ambiguous (data/papers/README.md, Laureti 1-11):
 #  1. Distance = c * delay (the paper's numbers, not Eq. (1)'s c * TOF / 2). There is no room and no
@@ -71,7 +71,7 @@ estimators:                       # Table 2: refine none; Table 3: refine parabo
   - {name: fmcw_par, type: fmcw, refine: parabolic, lowpass_factor: 1.15}
   - {name: fmcw_mod_par, type: fmcw, refine: parabolic, lowpass_factor: 1.15, reference_shift_s: 0.0002}
 positioning: {architecture: range_only}
-trials: 20
+trials: 200
 seed: 2022
 sweep:
   grid:

@@ -40,7 +40,7 @@ estimators:                       # Table 2: refine none; Table 3: refine parabo
   - {name: fmcw_par, type: fmcw, refine: parabolic, lowpass_factor: 1.15}
   - {name: fmcw_mod_par, type: fmcw, refine: parabolic, lowpass_factor: 1.15, reference_shift_s: 0.0002}
 positioning: {architecture: range_only}
-trials: 20
+trials: 200
 seed: 2022
 sweep:
   grid:

@@ -7,8 +7,8 @@
 #   tools/reproduce.sh saad2011 [--trials N]   (also runs the _reflection, _multi_nt*, _range and
 #   _corner variants: Tables II/IV, VI, VII and the transmitter-corner sensitivity)
 # The paper: 400 receiver positions x 100 runs = 40 000 estimates for Tables I-IV, 1000 runs for
-# Table V. Here: a new uniformly random receiver position every trial, 400 trials per SNR by default
-# (11 points, a few seconds on 2 cores); the percentages are over positions and noise together.
+# Table V. Here: a new uniformly random receiver position every trial, 4000 trials per SNR by default
+# (11 points, about 30 s on 2 cores); the percentages are over positions and noise together.
 #
 # Choices where the paper is ambiguous (data/papers/README.md, Saad 1-14):
 #  1. Slots f_m = 29.10 + 0.46 m kHz, m = 0..15 (16 x 460 Hz ending at F_c = 36 kHz).
@@ -63,7 +63,7 @@ estimators:
   - {name: cc_ep_phase, type: phase_mvs, earliest_peak: 0.7, window_samples: 1}
   - {name: pm, type: phase_mvs, earliest_peak: 0.7, window_samples: 400}
 positioning: {architecture: range_only}
-trials: 400
+trials: 4000
 seed: 2011
 sweep:
   grid:

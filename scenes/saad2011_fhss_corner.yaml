@@ -33,7 +33,7 @@ estimators:
   - {name: cc_ep_phase, type: phase_mvs, earliest_peak: 0.7, window_samples: 1}
   - {name: pm, type: phase_mvs, earliest_peak: 0.7, window_samples: 400}
 positioning: {architecture: range_only}
-trials: 400
+trials: 4000
 seed: 2011
 sweep:
   zip:

@@ -6,7 +6,7 @@
 # share a slot in the same hop). access: {scheme: fhss} would say the same, but the engine's plan
 # sets user 0 on the access base and the access check then refuses it (engine bug, reported). The noise is fixed (noise.std) at 20 dB for one transmitter's direct path at
 # 1 m, so adding transmitters adds interference, not noise. reproduce.py reads the link to T1.
-# One fixed geometry: the trials differ in noise only. Paper: 1000 runs; default 200.
+# One fixed geometry: the trials differ in noise only. Paper: 1000 runs; default 2000.
 upsim: 1
 name: saad2011_fhss_multi_nt1
 sample_rate_hz: 117500            # the DSP board's rate (Sec. IV), not restated for the simulation
@@ -31,5 +31,5 @@ estimators:
   - {name: cc_ep_int, type: xcorr, refine: parabolic, earliest_peak: 0.7}
   - {name: pm, type: phase_mvs, earliest_peak: 0.7, window_samples: 400}
 positioning: {architecture: range_only}
-trials: 200
+trials: 2000
 seed: 2011

@@ -4,7 +4,7 @@
 # direct path only, 1/r spreading, fixed noise std giving 20 dB (direct-path power over noise power)
 # at 0.5 m, hence 14.0, 8.0, 1.9, 0.0, -1.6, -2.9 dB at 1, 2, 4, 5, 6, 7 m. No air absorption.
 # Each range is one place of the receiver's list, visited with every trial. Paper: 1000 runs per
-# range; default 200.
+# range; default 2000.
 upsim: 1
 name: saad2011_fhss_range
 sample_rate_hz: 117500            # the DSP board's rate (Sec. IV), not restated for the simulation
@@ -32,5 +32,5 @@ estimators:
   - {name: cc_ep_int, type: xcorr, refine: parabolic, earliest_peak: 0.7}
   - {name: pm, type: phase_mvs, earliest_peak: 0.7, window_samples: 400}
 positioning: {architecture: range_only}
-trials: 200
+trials: 2000
 seed: 2011

@@ -1,6 +1,6 @@
 # VARIANT of saad2011_fhss.yaml (read its header for the paper and every choice): Tables II and IV,
 # SNR 0 dB, reflection coefficient of all walls 0 .. 0.9 (% of errors beyond lambda/2 for cc vs
-# cc_ep; beyond 0.5 mm for cc_ep_phase vs pm). Paper: 40 000 estimates per column; here 400 random
+# cc_ep; beyond 0.5 mm for cc_ep_phase vs pm). Paper: 40 000 estimates per column; here 4000 random
 # receiver positions per point by default.
 upsim: 1
 name: saad2011_fhss_reflection
@@ -30,7 +30,7 @@ estimators:
   - {name: cc_ep_phase, type: phase_mvs, earliest_peak: 0.7, window_samples: 1}
   - {name: pm, type: phase_mvs, earliest_peak: 0.7, window_samples: 400}
 positioning: {architecture: range_only}
-trials: 400
+trials: 4000
 seed: 2011
 sweep:
   grid:

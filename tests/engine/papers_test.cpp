@@ -159,7 +159,7 @@ TEST_CASE("Laureti 2022: the modified FMCW beats the standard one below 50 mm", 
       INFO("suffix " << suffix << ": RMSE below 50 mm, fmcw " << standard * 1e3 << " mm, fmcw_mod "
                      << modified * 1e3 << " mm, corr " << corr * 1e3 << " mm");
       // Below 1/B the standard beat has no full cycle in the window (its energy sits near DC); the
-      // shift t0 = 1/B moves it to a resolvable beat. Full run (20 trials, 40/20 dB): RMSE below
+      // shift t0 = 1/B moves it to a resolvable beat. Full run (200 trials, 40/20 dB): RMSE below
       // 50 mm 26.8 vs 22.7 mm without and 23.8 vs 14.1 mm with the parabola (bin quantisation
       // dominates; the noise std per distance is ~0 at these SNRs).
       CHECK(modified < (std::string(suffix).empty() ? 0.92 : 0.7) * standard);
@@ -234,7 +234,7 @@ TEST_CASE("Saad 2011: earliest peak and PM > CC-INT > CC hold with the transmitt
     const double cc = ShareBeyond(RangeErrors(off, "cc"), half_lambda);
     const double cc_ep = ShareBeyond(RangeErrors(off, "cc_ep"), half_lambda);
     INFO("beyond lambda/2 at 0.5 m: cc " << 100 * cc << " %, cc_ep " << 100 * cc_ep << " %");
-    CHECK(cc >= 0.04);  // full run: the highest peak is a reflection for 13.5 % of the positions
+    CHECK(cc >= 0.04);  // full run: the highest peak is a reflection for 10.8 % of the positions
     CHECK(cc_ep <= 0.25 * cc);
   }
   SECTION("PM beats CC-INT beats CC (median |error|)") {
@@ -245,7 +245,7 @@ TEST_CASE("Saad 2011: earliest peak and PM > CC-INT > CC hold with the transmitt
     const double cc = Median(Abs(RangeErrors(off, "cc_ep")));
     INFO("median |error| at 10 dB, 0.5 m: pm " << pm * 1e3 << " mm, cc_ep_int " << cc_int * 1e3 << " mm, cc_ep "
                                                << cc * 1e3 << " mm");
-    CHECK(pm < 0.7 * cc_int);  // full run (400 trials): medians 0.06, 0.12, 0.70 mm
+    CHECK(pm < 0.7 * cc_int);  // full run (4000 trials): medians 0.06, 0.12, 0.72 mm
     CHECK(cc_int < 0.6 * cc);
     CHECK(cc < 1.5e-3);  // about a quarter of the 2.9 mm sample step: no cycle slips
   }
@@ -258,7 +258,7 @@ TEST_CASE("Saad 2011: earliest peak and PM > CC-INT > CC hold with the transmitt
   }
   SECTION("2 mm from the corner, CC-INT has Table V's kind of bias: RMSE >> sigma, no cycle slips") {
     // The direct path and its seven corner images merge into one lobe ~2.5 mm behind the direct
-    // path (full run: CC-INT RMSE 2.54 mm, sigma 0.19 mm, 0 % beyond lambda/2).
+    // path (full run: CC-INT RMSE 2.54 mm, sigma 0.20 mm, 0 % beyond lambda/2).
     const std::vector<double> err = RangeErrors(points[2], "cc_ep_int");
     double sum = 0, sum2 = 0;
     int n = 0;
@@ -293,10 +293,10 @@ TEST_CASE("Khyam 2017: FDM is worse than TDM and orthogonal chirps; orthogonal m
                                        << " mm, fdm " << median["fdm"] * 1e3 << " mm; share > 0.1 m or failed: "
                                        << "orthogonal " << 100 * outliers["orthogonal_chirp"] << " %, tdm "
                                        << 100 * outliers["tdm"] << " %, fdm " << 100 * outliers["fdm"] << " %");
-  // Full run (1000 trials): medians 0.49, 0.31, 25.9 mm. FDM's 3.3 kHz sub-bands slip carrier cycles.
+  // Full run (20 000 trials): medians 0.36, 0.31, 25.6 mm. FDM's 3.3 kHz sub-bands slip carrier cycles.
   CHECK(median["fdm"] > 10 * median["tdm"]);
   CHECK(median["fdm"] > 10 * median["orthogonal_chirp"]);
-  // Full run: 28 % (orthogonal: echoes' -T_c side peaks caught by the earliest-peak rule) vs 0 % (TDM).
+  // Full run: 26 % (orthogonal: echoes' -T_c side peaks caught by the earliest-peak rule) vs 0 % (TDM).
   CHECK(outliers["orthogonal_chirp"] >= 0.1);
   CHECK(outliers["tdm"] <= 0.05);
 }
