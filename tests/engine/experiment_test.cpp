@@ -382,32 +382,23 @@ namespace {
 // Khyam's trial (issue 6; tools/bench/experiment_bench.cpp): three simultaneous 15 ms orthogonal
 // chirps at 1 MHz, six random echoes per link, xcorr + earliest peak, trilateration. At the second
 // sweep point an echo later than about 4.6 ms runs past the 25 ms record (in about 60 % of trials).
-const char* kKhyamScene = R"(upsim: 1
-name: khyam_domains
-sample_rate_hz: 1000000
-duration_s: 0.025
-medium: {temperature_c: 23, air_absorption: none}
-room: {size_m: [6, 3, 3], reflection: 0}
-propagation: {model: direct}
-transmitters:
-  - {id: T1, position_m: [0.5, 1.0, 0.05], transducer: ideal}
-  - {id: T2, position_m: [3.5, 1.0, 0.05], transducer: ideal}
-  - {id: T3, position_m: [2.0, 2.5, 0.05], transducer: ideal}
-receivers:
-  - {id: R1, position_m: [2.0, 1.5, 1.0], transducer: ideal}
-waveforms:
-  base: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}
-access: {scheme: orthogonal_chirp, waveform: base}
-noise: {snr_db: 0, reference: record}
-multipath: {model: random_echoes, count: 6, reflection: 0.7, min_separation_s: 0.0001, max_excess_delay_s: 0.004}
-estimators:
-  - {name: cc_ep, type: xcorr, refine: parabolic, earliest_peak: 0.8}
-  - {name: cc_env, type: xcorr, refine: none, envelope: true, earliest_peak: 0.7}
-positioning: {architecture: passive, mirror: above}
-trials: 40
-seed: 3
-sweep: {grid: {multipath.max_excess_delay_s: [0.004, 0.005]}}
-)";
+// The text of scenes/khyam2017_trial.yaml with a second estimator, 40 trials, seed 3 and a sweep.
+std::string KhyamScene() {
+  std::ifstream in(std::string(UPSIM_SOURCE_DIR) + "/scenes/khyam2017_trial.yaml");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  std::string text = buffer.str();
+  const auto replace = [&text](const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    REQUIRE(at != std::string::npos);
+    text.replace(at, from.size(), to);
+  };
+  replace("earliest_peak: 0.8}\n", "earliest_peak: 0.8}\n"
+          "  - {name: cc_env, type: xcorr, refine: none, envelope: true, earliest_peak: 0.7}\n");
+  replace("trials: 10\n", "trials: 40\n");
+  replace("seed: 1\n", "seed: 3\nsweep: {grid: {multipath.max_excess_delay_s: [0.004, 0.005]}}\n");
+  return text;
+}
 
 }  // namespace
 
@@ -467,7 +458,7 @@ TEST_CASE("Band-domain records give the estimates of time-domain records", "[exp
   // Both domains draw the same noise bins (engine/channel.h) and the same echo delays; they differ
   // only by the rendering kernel's error on the echoes (< 1e-5 of an echo) and rounding.
   SECTION("Khyam's trial; at the second point some echoes overrun the record") {
-    const DomainComparison c = CompareDomains("khyam_domains", kKhyamScene);
+    const DomainComparison c = CompareDomains("khyam_domains", KhyamScene());
     CHECK(c.band.band_domain > 45);  // point 0: all 40; point 1: the records whose echoes fit
     CHECK(c.band.time_domain > 10);
     CHECK(c.band.band_domain + c.band.time_domain == 80);
@@ -537,7 +528,7 @@ trials: 10
     CHECK(c.worst_tof_s < 1e-11);
   }
   SECTION("band_loss 0 reaches above the rendering passband: every record in the time domain") {
-    std::string text = kKhyamScene;
+    std::string text = KhyamScene();
     text.replace(text.find("earliest_peak: 0.8}"), 19, "earliest_peak: 0.8, band_loss: 0}");
     text.replace(text.find("trials: 40"), 10, "trials: 4");
     const DomainComparison c = CompareDomains("khyam_every_bin", text);
@@ -547,7 +538,7 @@ trials: 10
 }
 
 TEST_CASE("A resume does not mix band-domain and time-domain records", "[experiment]") {
-  const std::string scene = WriteScene("khyam_resume_domains.yaml", kKhyamScene);
+  const std::string scene = WriteScene("khyam_resume_domains.yaml", KhyamScene());
   RunOptions o = Options(scene, TempPath("resume_domains.h5"));
   o.stop_after_points = 1;
   REQUIRE(Run(o) == 0);
@@ -567,7 +558,7 @@ TEST_CASE("A resume does not mix band-domain and time-domain records", "[experim
 TEST_CASE("The band-limited correlator changes Khyam's errors by under a few per cent", "[experiment]") {
   // band_loss 1e-3 (the default: 590 of 12 500 bins) against 0 (every bin: the full-rate matched
   // filter) on the same trials and noise (positioning/tof_xcorr.h step 2).
-  std::string text = kKhyamScene;
+  std::string text = KhyamScene();
   text = text.substr(0, text.find("sweep:"));
   text.replace(text.find("trials: 40"), 10, "trials: 400");
   text.replace(text.find("  - {name: cc_env"), text.find("positioning:") - text.find("  - {name: cc_env"), "");
@@ -631,9 +622,9 @@ TEST_CASE("upsim run notes a correlator band that leaves out much of the timing 
     return err.str();
   };
   // Default band_loss on Khyam's trial: 0.64 % of the carrier information left out, no note.
-  const std::string quiet = run_err("khyam_note_default", kKhyamScene);
+  const std::string quiet = run_err("khyam_note_default", KhyamScene());
   CHECK(quiet.find("note:") == std::string::npos);
-  std::string loose = kKhyamScene;
+  std::string loose = KhyamScene();
   loose.replace(loose.find("earliest_peak: 0.8}"), 19, "earliest_peak: 0.8, band_loss: 0.02}");
   const std::string noted = run_err("khyam_note_loose", loose);
   INFO(noted);
@@ -645,7 +636,7 @@ TEST_CASE("A run whose results would not fit in limits.max_memory_mb is refused 
   // Khyam's trial keeps 3 links x (16 + 2 x 12) + (24 + 2 x 28) = 200 B of results per trial. With
   // --trials 5000 and 2 points: 1 MB for a point and 2 x 2 MB for the record, 5 MB > 1.5 MB (the
   // records alone, about 1 MB, fit).
-  std::string text = kKhyamScene;
+  std::string text = KhyamScene();
   text += "limits: {max_memory_mb: 1.5}\n";
   RunOptions o = Options(WriteScene("khyam_memory.yaml", text), TempPath("memory.h5"));
   fs::remove(o.output_path);

@@ -233,16 +233,14 @@ TEST_CASE("The rendering passband holds the signals, also at a low sample rate",
 TEST_CASE("xcorr's band on Khyam's orthogonal member: what tof_xcorr.h and the README state", "[plan]") {
   // 15 ms member of a 35-45 kHz / 5 ms chirp (untapered), 1 MHz, 25 ms record, band_loss 1e-3:
   // 590 of 12 500 bins (30.8-54.4 kHz), 1e-3 of the energy and 0.64 % of the carrier energy out.
-  const std::string text =
-      "upsim: 1\nname: khyam_band\nsample_rate_hz: 1000000\nduration_s: 0.025\nroom: {size_m: [6, 3, 3]}\n"
-      "propagation: {model: direct}\ntransmitters:\n"
-      "  - {id: T1, position_m: [0.5, 1.0, 0.05], transducer: ideal}\n"
-      "  - {id: T2, position_m: [3.5, 1.0, 0.05], transducer: ideal}\n"
-      "  - {id: T3, position_m: [2.0, 2.5, 0.05], transducer: ideal}\n"
-      "receivers:\n  - {id: R1, position_m: [2.0, 1.5, 1.0], transducer: ideal}\n"
-      "waveforms:\n  base: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}\n"
-      "access: {scheme: orthogonal_chirp, waveform: base}\n"
-      "estimators:\n  - {name: cc, type: xcorr}\n  - {name: every, type: xcorr, band_loss: 0}\ntrials: 2\n";
+  // scenes/khyam2017_trial.yaml with a second estimator on every bin.
+  std::ifstream in(std::string(UPSIM_SOURCE_DIR) + "/scenes/khyam2017_trial.yaml");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  std::string text = buffer.str();
+  const std::string cc = "earliest_peak: 0.8}\n";
+  REQUIRE(text.find(cc) != std::string::npos);
+  text.replace(text.find(cc), cc.size(), cc + "  - {name: every, type: xcorr, band_loss: 0}\n");
   Diagnostics diags;
   PreparedScene prepared;
   REQUIRE(PrepareScene(Write("khyam_band.yaml", text), std::string(UPSIM_SOURCE_DIR) + "/data", &prepared, &diags));

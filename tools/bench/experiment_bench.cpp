@@ -11,7 +11,6 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <sstream>
 
@@ -24,30 +23,8 @@
 
 namespace {
 
-const char* kScene = R"(upsim: 1
-name: khyam_bench
-sample_rate_hz: 1000000
-duration_s: 0.025
-medium: {temperature_c: 23, air_absorption: none}
-room: {size_m: [6, 3, 3], reflection: 0}
-propagation: {model: direct}
-transmitters:
-  - {id: T1, position_m: [0.5, 1.0, 0.05], transducer: ideal}
-  - {id: T2, position_m: [3.5, 1.0, 0.05], transducer: ideal}
-  - {id: T3, position_m: [2.0, 2.5, 0.05], transducer: ideal}
-receivers:
-  - {id: R1, position_m: [2.0, 1.5, 1.0], transducer: ideal}
-waveforms:
-  base: {type: chirp, f_start_hz: 35000, f_stop_hz: 45000, duration_s: 0.005}
-access: {scheme: orthogonal_chirp, waveform: base}
-noise: {snr_db: 0, reference: record}
-multipath: {model: random_echoes, count: 6, reflection: 0.7, min_separation_s: 0.0001, max_excess_delay_s: 0.004}
-estimators:
-  - {name: cc_ep, type: xcorr, refine: parabolic, earliest_peak: 0.8}
-positioning: {architecture: passive, mirror: above}
-trials: 10
-seed: 1
-)";
+// The trial: scenes/khyam2017_trial.yaml.
+const std::string kScene = std::string(UPSIM_SOURCE_DIR) + "/scenes/khyam2017_trial.yaml";
 
 upsim::engine::RunOptions::RecordCounts counts;
 
@@ -91,8 +68,7 @@ double SecondsPerCall(const std::function<void()>& f, int reps) {
 }  // namespace
 
 int main() {
-  const std::string scene = (std::filesystem::temp_directory_path() / "upsim_bench_khyam.yaml").string();
-  std::ofstream(scene) << kScene;
+  const std::string& scene = kScene;
 
   // One and two threads measured in turn, three times (the shared machine's speed drifts: each
   // speed-up is taken within one pair, and the medians are reported).
